@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(forceline VERSION 0.1.0 LANGUAGES C CXX)
+
+# forceline: DEM of static granular media and the advection-diffusion closure
+# (Krishnaraj & Nott, J. Fluid Mech. 2024). Dependencies come from Debian packages
+# only; nothing is downloaded at configure time.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(FORCELINE_NATIVE "Compile with -march=native (opt-in: binaries then run only on this CPU)" OFF)
+option(FORCELINE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(FORCELINE_BUILD_TESTS "Build the doctest suite" ON)
+option(FORCELINE_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(FORCELINE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(FORCELINE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+# The git revision is stored in every output file.
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE FORCELINE_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT FORCELINE_GIT_REV)
+  set(FORCELINE_GIT_REV "unknown")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(closure)
+add_subdirectory(apps)
+if(FORCELINE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(FORCELINE_BUILD_TESTS)
+  enable_testing()
+  find_package(doctest REQUIRED)
+  add_subdirectory(tests)
+endif()

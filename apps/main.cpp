@@ -1,0 +1,57 @@
+// forceline: thin front end. Parses the verb, hands the rest to it, and turns every
+// exception into one line on stderr and a non-zero exit code.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "verbs.hpp"
+
+namespace {
+
+struct Verb {
+  const char* name;
+  int (*run)(const forceline::apps::Args&);
+  const char* summary;
+};
+
+const Verb verbs[] = {
+    {"advance", forceline::apps::verb_advance,
+     "advance a state (LAMMPS dump or lattice) by N steps under a JSON contact model"},
+    {"closure", forceline::apps::verb_closure,
+     "integrate the advection-diffusion closure for the vertical stress (eq. 2.4-2.6)"},
+};
+
+void usage() {
+  std::printf("forceline %s (%s): static granular stress, DEM and closure\n\n", FORCELINE_VERSION,
+              FORCELINE_GIT_REV);
+  std::printf("usage: forceline VERB [options]   (forceline VERB --help for each)\n\n");
+  for (const auto& v : verbs) std::printf("  %-10s %s\n", v.name, v.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    usage();
+    return argc < 2 ? 2 : 0;
+  }
+  if (std::string(argv[1]) == "--version") {
+    std::printf("forceline %s (%s)\n", FORCELINE_VERSION, FORCELINE_GIT_REV);
+    return 0;
+  }
+  const std::string name = argv[1];
+  forceline::apps::Args args(argv + 2, argv + argc);
+  for (const auto& v : verbs) {
+    if (name != v.name) continue;
+    try {
+      return v.run(args);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "forceline %s: error: %s\n", v.name, e.what());
+      return 1;
+    }
+  }
+  std::fprintf(stderr, "forceline: unknown verb '%s'\n\n", name.c_str());
+  usage();
+  return 2;
+}

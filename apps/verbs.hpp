@@ -1,0 +1,14 @@
+#pragma once
+// The verbs of the forceline command line. Each lives in apps/verb_<name>.cpp and returns
+// the process exit code; errors it cannot handle propagate as exceptions to main().
+#include <string>
+#include <vector>
+
+namespace forceline::apps {
+
+using Args = std::vector<std::string>;
+
+int verb_advance(const Args& args);  // advance a state (dump or lattice) by N steps
+int verb_closure(const Args& args);  // integrate the advection-diffusion closure
+
+}  // namespace forceline::apps

@@ -1,0 +1,5 @@
+file(GLOB closure_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(forceline_closure ${closure_sources})
+add_library(forceline::closure ALIAS forceline_closure)
+target_include_directories(forceline_closure PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(forceline_closure PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 nlohmann_json::nlohmann_json)

@@ -1,0 +1,140 @@
+#pragma once
+// Frictional contact laws of LAMMPS `pair gran/hooke/history` and `gran/hertz/history`
+// (and `fix wall/gran` for walls), SPEC section 2. The law is a Params struct fixed for the
+// run plus a stateless inline kernel of (params, pair state, shear history); the driver
+// picks the law once, outside the hot loop, through the template parameter.
+#include <cmath>
+
+namespace forceline::core {
+
+enum class ContactLaw { hooke, hertz };
+
+struct ContactParams {
+  ContactLaw law = ContactLaw::hooke;
+  double kn = 2e5;              // normal stiffness (Silbert 2001)
+  double kt = 2.0 / 7.0 * 2e5;  // tangential stiffness
+  double gamma_n = 50.0;        // normal damping (rate, multiplied by m_eff)
+  double gamma_t = 0.0;         // tangential damping (LAMMPS dampflag 0 => 0)
+  double mu = 0.5;              // particle-particle friction coefficient
+};
+
+// The geometry and kinematics of one touching pair (or particle-wall contact), in the
+// variables of LAMMPS' kernels: del = r_i - r_j (for a wall: from the contact point to the
+// centre), vr = v_i - v_j, wsum = R_i w_i + R_j w_j (for a wall R_i w_i).
+struct ContactInput {
+  double delx, dely, delz, rsq;
+  double radsum;  // R_i + R_j (for a wall: R_i)
+  double hertz_a, hertz_b, hertz_den;  // R_eff = a b / den: R_i R_j/(R_i+R_j), wall R_i 1/1
+  double vr1, vr2, vr3;
+  double ws1, ws2, ws3;
+  double meff;
+  double mu;
+};
+
+// Force on i (on j it is minus this) and tor: the torque on i is -R_i * tor, on j -R_j *
+// tor (the same sign for both, as in LAMMPS).
+struct ContactOutput {
+  double fx, fy, fz;
+  double tor1, tor2, tor3;
+  double ccel;            // normal force on i is del * ccel
+  double fs1, fs2, fs3;   // tangential force on i
+};
+
+// One contact; `shear` is the history (s), updated in place. `update_history` is false in
+// the setup force call, as in LAMMPS. The Hertz factor sqrt(delta R_eff) multiplies every
+// force term (LAMMPS' convention; sqrt(delta)/2 for two unit spheres).
+template <ContactLaw Law>
+inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c,
+                                   double* shear, bool update_history, double dt) {
+  const double r = std::sqrt(c.rsq);
+  const double rinv = 1.0 / r;
+  const double rsqinv = 1.0 / c.rsq;
+
+  // normal and tangential relative velocity
+  const double vnnr = c.vr1 * c.delx + c.vr2 * c.dely + c.vr3 * c.delz;
+  const double vn1 = c.delx * vnnr * rsqinv;
+  const double vn2 = c.dely * vnnr * rsqinv;
+  const double vn3 = c.delz * vnnr * rsqinv;
+  const double vt1 = c.vr1 - vn1;
+  const double vt2 = c.vr2 - vn2;
+  const double vt3 = c.vr3 - vn3;
+  const double wr1 = c.ws1 * rinv;
+  const double wr2 = c.ws2 * rinv;
+  const double wr3 = c.ws3 * rinv;
+
+  // normal force: spring + damping on the normal velocity
+  const double damp = c.meff * p.gamma_n * vnnr * rsqinv;
+  double ccel = p.kn * (c.radsum - r) * rinv - damp;
+  double polyhertz = 1.0;
+  if constexpr (Law == ContactLaw::hertz) {
+    polyhertz = std::sqrt((c.radsum - r) * c.hertz_a * c.hertz_b / c.hertz_den);
+    ccel *= polyhertz;
+  }
+
+  // velocity of the contact point, v_tr = v_t - (R_i w_i + R_j w_j) x n
+  const double vtr1 = vt1 - (c.delz * wr2 - c.dely * wr3);
+  const double vtr2 = vt2 - (c.delx * wr3 - c.delz * wr1);
+  const double vtr3 = vt3 - (c.dely * wr1 - c.delx * wr2);
+
+  if (update_history) {
+    shear[0] += vtr1 * dt;
+    shear[1] += vtr2 * dt;
+    shear[2] += vtr3 * dt;
+  }
+  const double shrmag =
+      std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+
+  // project the history onto the current tangent plane (no rescaling: gran/*/history)
+  const double rsht = (shear[0] * c.delx + shear[1] * c.dely + shear[2] * c.delz) * rsqinv;
+  if (update_history) {
+    shear[0] -= rsht * c.delx;
+    shear[1] -= rsht * c.dely;
+    shear[2] -= rsht * c.delz;
+  }
+
+  const double mgt = c.meff * p.gamma_t;
+  double fs1 = -polyhertz * (p.kt * shear[0] + mgt * vtr1);
+  double fs2 = -polyhertz * (p.kt * shear[1] + mgt * vtr2);
+  double fs3 = -polyhertz * (p.kt * shear[2] + mgt * vtr3);
+
+  // Coulomb limit: scale F_t to mu |F_n| and set s consistently
+  const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
+  const double fn = c.mu * std::fabs(ccel * r);
+  if (fs > fn) {
+    if (shrmag != 0.0) {
+      const double ratio = fn / fs;
+      shear[0] = ratio * (shear[0] + mgt * vtr1 / p.kt) - mgt * vtr1 / p.kt;
+      shear[1] = ratio * (shear[1] + mgt * vtr2 / p.kt) - mgt * vtr2 / p.kt;
+      shear[2] = ratio * (shear[2] + mgt * vtr3 / p.kt) - mgt * vtr3 / p.kt;
+      fs1 *= ratio;
+      fs2 *= ratio;
+      fs3 *= ratio;
+    } else {
+      fs1 = fs2 = fs3 = 0.0;
+    }
+  }
+
+  ContactOutput out;
+  out.fx = c.delx * ccel + fs1;
+  out.fy = c.dely * ccel + fs2;
+  out.fz = c.delz * ccel + fs3;
+  out.tor1 = rinv * (c.dely * fs3 - c.delz * fs2);
+  out.tor2 = rinv * (c.delz * fs1 - c.delx * fs3);
+  out.tor3 = rinv * (c.delx * fs2 - c.dely * fs1);
+  out.ccel = ccel;
+  out.fs1 = fs1;
+  out.fs2 = fs2;
+  out.fs3 = fs3;
+  return out;
+}
+
+// Smallest number of steps per binary contact time allowed by validation: the undamped
+// Hooke collision of the lightest pair lasts pi sqrt(m_eff / k_n).
+inline double contact_time(const ContactParams& p, double m_eff) {
+  const double w0sq = p.kn / m_eff;
+  const double beta = 0.5 * p.gamma_n;
+  const double wsq = w0sq - beta * beta;
+  return wsq > 0 ? M_PI / std::sqrt(wsq) : M_PI / std::sqrt(w0sq);
+}
+
+}  // namespace forceline::core

@@ -1,0 +1,65 @@
+#pragma once
+// Verlet half neighbour list with a skin, in compressed rows, and the per-pair contact
+// history (shear displacement) stored flat beside it. A pair (i, j) is listed once, in the
+// row of the smaller index, when |r_ij| < R_i + R_j + skin (a polydisperse-aware cutoff);
+// frozen-frozen pairs are never listed. The history is carried across rebuilds and
+// reorders through the particles' previous indices (a permutation, so ids stay stable).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/box.hpp"
+#include "core/cell_grid.hpp"
+
+namespace forceline::core {
+
+struct NeighborRows {
+  std::vector<std::int32_t> offsets;  // row i is [offsets[i], offsets[i+1])
+  std::vector<std::int32_t> j;
+  std::vector<double> s0, s1, s2;     // shear history of each listed pair
+
+  std::size_t rows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+  std::size_t pairs() const { return j.size(); }
+};
+
+struct NeighborInput {
+  const Box* box;
+  std::span<const double> x, y, z, radius;
+  std::span<const std::uint32_t> flags;
+  double skin;
+};
+
+class NeighborList {
+ public:
+  // Rebuilds from a grid whose sorted order the particle arrays already follow.
+  // prev_index[i] is particle i's index at the previous build (-1 if new); the history of
+  // every pair that existed then is copied over (negated when the pair's orientation flips).
+  void build(const CellGrid& grid, const NeighborInput& in,
+             std::span<const std::int32_t> prev_index, int threads);
+
+  NeighborRows& rows() { return cur_; }
+  const NeighborRows& rows() const { return cur_; }
+
+  // Row ranges with about equal numbers of pairs, one per thread (deterministic).
+  std::span<const std::int32_t> row_partition() const { return partition_; }
+
+ private:
+  NeighborRows cur_, old_;
+  std::vector<std::vector<std::int32_t>> thread_j_;
+  std::vector<std::int32_t> counts_;
+  std::vector<std::int32_t> partition_;
+};
+
+// Nearest-image separation on periodic axes: the partner's image is shifted by a period
+// (as LAMMPS' ghost atoms are), then subtracted.
+inline double separation(double xi, double xj, double L, bool periodic) {
+  if (periodic) {
+    const double d = xi - xj;
+    if (d > 0.5 * L) return xi - (xj + L);
+    if (d < -0.5 * L) return xi - (xj - L);
+    return d;
+  }
+  return xi - xj;
+}
+
+}  // namespace forceline::core

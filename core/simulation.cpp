@@ -1,0 +1,565 @@
+#include "core/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <omp.h>
+#include <sstream>
+
+namespace forceline::core {
+
+namespace {
+constexpr double kInertia = 0.4;  // solid sphere, I = 2/5 m r^2 (fix nve/sphere)
+
+template <class F>
+void parallel_chunks(int threads, std::size_t n, F&& f) {
+  if (threads <= 1) {
+    f(0, std::size_t{0}, n);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const int nt = omp_get_num_threads();
+    f(t, n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt),
+      n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt));
+  }
+}
+}  // namespace
+
+Simulation::Simulation(SimulationConfig config, Particles particles)
+    : cfg_(std::move(config)), p_(std::move(particles)) {
+  if (!(cfg_.dt > 0)) throw std::invalid_argument("time step must be positive");
+  if (!(cfg_.skin >= 0)) throw std::invalid_argument("neighbour skin must be non-negative");
+  cfg_.threads = std::max(1, cfg_.threads);
+  wall_hist_.resize(cfg_.walls.size());
+  wall_force_.assign(cfg_.walls.size(), {0, 0, 0});
+  prev_index_.assign(p_.size(), -1);
+  for (auto& h : wall_hist_) {
+    h.s0.assign(p_.size(), 0);
+    h.s1.assign(p_.size(), 0);
+    h.s2.assign(p_.size(), 0);
+  }
+}
+
+void Simulation::particles_added() {
+  const std::size_t n = p_.size();
+  prev_index_.resize(n, -1);
+  for (auto& h : wall_hist_) {
+    h.s0.resize(n, 0);
+    h.s1.resize(n, 0);
+    h.s2.resize(n, 0);
+  }
+  force_rebuild_ = true;
+}
+
+void Simulation::remove_particles(const std::vector<unsigned char>& keep) {
+  std::vector<std::int32_t> order;
+  order.reserve(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (keep[i]) order.push_back(static_cast<std::int32_t>(i));
+  if (order.size() == p_.size()) return;
+  p_.permute(order, scratch_);
+  std::vector<std::int32_t> prev(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) prev[k] = prev_index_[static_cast<std::size_t>(order[k])];
+  prev_index_.swap(prev);
+  for (auto& h : wall_hist_) {
+    permute_array(h.s0, order, scratch_);
+    permute_array(h.s1, order, scratch_);
+    permute_array(h.s2, order, scratch_);
+  }
+  force_rebuild_ = true;
+}
+
+void Simulation::rebuild() {
+  const std::size_t n = p_.size();
+  const Box& box = cfg_.box;
+  double rmax = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] = box.wrap(0, p_.x[i]);
+    p_.y[i] = box.wrap(1, p_.y[i]);
+    p_.z[i] = box.wrap(2, p_.z[i]);
+    if (!std::isfinite(p_.x[i]) || !std::isfinite(p_.y[i]) || !std::isfinite(p_.z[i])) {
+      std::ostringstream m;
+      m << "step " << step_ << ": particle id " << p_.id[i] << " has a non-finite position ("
+        << p_.x[i] << ", " << p_.y[i] << ", " << p_.z[i] << "): the run blew up";
+      throw SimulationError(m.str());
+    }
+    rmax = std::max(rmax, p_.radius[i]);
+  }
+  cell_cut_ = 2 * rmax + cfg_.skin;
+  for (int a = 0; a < 3; ++a)
+    if (box.periodic[a] && box.length(a) <= 2 * cell_cut_) {
+      std::ostringstream m;
+      m << "periodic axis " << "xyz"[a] << " of length " << box.length(a)
+        << " is not longer than twice the neighbour cutoff " << cell_cut_;
+      throw std::invalid_argument(m.str());
+    }
+  grid_.build(box, std::max(cell_cut_, 1e-12), p_.x, p_.y, p_.z);
+  const auto order = grid_.order();
+  p_.permute(order, scratch_);
+  for (auto& h : wall_hist_) {
+    permute_array(h.s0, order, scratch_);
+    permute_array(h.s1, order, scratch_);
+    permute_array(h.s2, order, scratch_);
+  }
+  order_scratch_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) order_scratch_[k] = prev_index_[static_cast<std::size_t>(order[k])];
+  NeighborInput in{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin};
+  nlist_.build(grid_, in, order_scratch_, cfg_.threads);
+  prev_index_.resize(n);
+  std::iota(prev_index_.begin(), prev_index_.end(), 0);
+  for (int a = 0; a < 3; ++a) ref_[a].resize(n);
+  std::copy(p_.x.begin(), p_.x.end(), ref_[0].begin());
+  std::copy(p_.y.begin(), p_.y.end(), ref_[1].begin());
+  std::copy(p_.z.begin(), p_.z.end(), ref_[2].begin());
+  force_rebuild_ = false;
+  ++rebuilds_;
+}
+
+bool Simulation::needs_rebuild() const {
+  if (force_rebuild_) return true;
+  const double thr = 0.25 * cfg_.skin * cfg_.skin;  // moved more than half the skin
+  const std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = p_.x[i] - ref_[0][i];
+    const double dy = p_.y[i] - ref_[1][i];
+    const double dz = p_.z[i] - ref_[2][i];
+    if (!(dx * dx + dy * dy + dz * dz <= thr)) return true;  // also catches NaN
+  }
+  return false;
+}
+
+template <ContactLaw Law, bool Record>
+void Simulation::pair_rows(std::size_t begin, std::size_t end, double* fx, double* fy,
+                           double* fz, double* tx, double* ty, double* tz, bool update_history,
+                           double& max_ov, std::int32_t& max_pair) {
+  NeighborRows& nb = nlist_.rows();
+  const ContactParams& cp = cfg_.contact;
+  const double dt = cfg_.dt;
+  const Box& box = cfg_.box;
+  const double L[3] = {box.length(0), box.length(1), box.length(2)};
+  const bool per[3] = {box.periodic[0], box.periodic[1], box.periodic[2]};
+  const double* __restrict x = p_.x.data();
+  const double* __restrict y = p_.y.data();
+  const double* __restrict z = p_.z.data();
+  const double* __restrict vx = p_.vx.data();
+  const double* __restrict vy = p_.vy.data();
+  const double* __restrict vz = p_.vz.data();
+  const double* __restrict wx = p_.wx.data();
+  const double* __restrict wy = p_.wy.data();
+  const double* __restrict wz = p_.wz.data();
+  const double* __restrict rad = p_.radius.data();
+  const double* __restrict mass = p_.mass.data();
+  const std::uint32_t* __restrict flags = p_.flags.data();
+  const std::int32_t* __restrict off = nb.offsets.data();
+  const std::int32_t* __restrict nj = nb.j.data();
+  double* __restrict s0 = nb.s0.data();
+  double* __restrict s1 = nb.s1.data();
+  double* __restrict s2 = nb.s2.data();
+
+  for (std::size_t i = begin; i < end; ++i) {
+    const double xi = x[i], yi = y[i], zi = z[i];
+    const double radi = rad[i], mi = mass[i];
+    const bool frozen_i = flags[i] & kFrozen;
+    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+    for (std::int32_t k = off[i]; k < off[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(nj[k]);
+      ContactInput c;
+      c.delx = separation(xi, x[j], L[0], per[0]);
+      c.dely = separation(yi, y[j], L[1], per[1]);
+      c.delz = separation(zi, z[j], L[2], per[2]);
+      c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
+      const double radj = rad[j];
+      c.radsum = radi + radj;
+      double* shear_k[3] = {s0 + k, s1 + k, s2 + k};
+      if (c.rsq >= c.radsum * c.radsum) {
+        *shear_k[0] = *shear_k[1] = *shear_k[2] = 0.0;
+        continue;
+      }
+      c.hertz_a = radi;
+      c.hertz_b = radj;
+      c.hertz_den = c.radsum;
+      c.vr1 = vx[i] - vx[j];
+      c.vr2 = vy[i] - vy[j];
+      c.vr3 = vz[i] - vz[j];
+      c.ws1 = radi * wx[i] + radj * wx[j];
+      c.ws2 = radi * wy[i] + radj * wy[j];
+      c.ws3 = radi * wz[i] + radj * wz[j];
+      const double mj = mass[j];
+      c.meff = mi * mj / (mi + mj);
+      if (frozen_i) c.meff = mj;
+      if (flags[j] & kFrozen) c.meff = mi;
+      c.mu = cp.mu;
+      double sh[3] = {*shear_k[0], *shear_k[1], *shear_k[2]};
+      const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, dt);
+      *shear_k[0] = sh[0];
+      *shear_k[1] = sh[1];
+      *shear_k[2] = sh[2];
+      fxi += o.fx;
+      fyi += o.fy;
+      fzi += o.fz;
+      txi -= radi * o.tor1;
+      tyi -= radi * o.tor2;
+      tzi -= radi * o.tor3;
+      fx[j] -= o.fx;
+      fy[j] -= o.fy;
+      fz[j] -= o.fz;
+      tx[j] -= radj * o.tor1;
+      ty[j] -= radj * o.tor2;
+      tz[j] -= radj * o.tor3;
+      const double r = std::sqrt(c.rsq);
+      const double ov = c.radsum - r;
+      if (ov > max_ov) {
+        max_ov = ov;
+        max_pair = k;
+      }
+      if constexpr (Record) {
+        Contact& rec = contacts_[static_cast<std::size_t>(k)];
+        rec.i = static_cast<std::int32_t>(i);
+        rec.j = static_cast<std::int32_t>(j);
+        rec.nx = c.delx / r;
+        rec.ny = c.dely / r;
+        rec.nz = c.delz / r;
+        rec.fnx = c.delx * o.ccel;
+        rec.fny = c.dely * o.ccel;
+        rec.fnz = c.delz * o.ccel;
+        rec.ftx = o.fs1;
+        rec.fty = o.fs2;
+        rec.ftz = o.fs3;
+        rec.overlap = ov;
+      }
+    }
+    fx[i] += fxi;
+    fy[i] += fyi;
+    fz[i] += fzi;
+    tx[i] += txi;
+    ty[i] += tyi;
+    tz[i] += tzi;
+  }
+}
+
+template <ContactLaw Law, bool Record>
+void Simulation::pair_forces(bool update_history) {
+  const std::size_t n = p_.size();
+  const int T = cfg_.threads;
+  if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
+  max_overlap_ = 0.0;
+  max_overlap_pair_ = -1;
+  if (T == 1) {
+    pair_rows<Law, Record>(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
+                           p_.ty.data(), p_.tz.data(), update_history, max_overlap_,
+                           max_overlap_pair_);
+  } else {
+    if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
+    std::vector<double> tmax(static_cast<std::size_t>(T), 0.0);
+    std::vector<std::int32_t> tpair(static_cast<std::size_t>(T), -1);
+    const auto part = nlist_.row_partition();
+#pragma omp parallel num_threads(T)
+    {
+      const int t = omp_get_thread_num();
+      double* b[6];
+      if (t == 0) {
+        b[0] = p_.fx.data(); b[1] = p_.fy.data(); b[2] = p_.fz.data();
+        b[3] = p_.tx.data(); b[4] = p_.ty.data(); b[5] = p_.tz.data();
+      } else {
+        auto& buf = thread_buf_[static_cast<std::size_t>(t)];
+        buf.assign(6 * n, 0.0);
+        for (int c = 0; c < 6; ++c) b[c] = buf.data() + static_cast<std::size_t>(c) * n;
+      }
+      pair_rows<Law, Record>(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
+                             static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]),
+                             b[0], b[1], b[2], b[3], b[4], b[5], update_history,
+                             tmax[static_cast<std::size_t>(t)], tpair[static_cast<std::size_t>(t)]);
+#pragma omp barrier
+      // reduce in thread order: deterministic for a fixed thread count
+      const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
+      const std::size_t hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+      double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
+      for (int u = 1; u < T; ++u) {
+        const double* src = thread_buf_[static_cast<std::size_t>(u)].data();
+        for (int c = 0; c < 6; ++c) {
+          const double* s = src + static_cast<std::size_t>(c) * n;
+          double* d = f[c];
+          for (std::size_t i = lo; i < hi; ++i) d[i] += s[i];
+        }
+      }
+    }
+    for (int t = 0; t < T; ++t)
+      if (tmax[static_cast<std::size_t>(t)] > max_overlap_) {
+        max_overlap_ = tmax[static_cast<std::size_t>(t)];
+        max_overlap_pair_ = tpair[static_cast<std::size_t>(t)];
+      }
+  }
+  if constexpr (Record) {
+    std::erase_if(contacts_, [](const Contact& c) { return c.i < 0; });
+  }
+}
+
+template <ContactLaw Law, bool Record>
+void Simulation::wall_forces(bool update_history) {
+  const std::size_t n = p_.size();
+  const ContactParams& cp = cfg_.contact;
+  const int T = cfg_.threads;
+  for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
+    const Wall& wall = cfg_.walls[w];
+    WallHistory& h = wall_hist_[w];
+    const double vwall[3] = {wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
+                             wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
+                             wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
+    std::vector<std::array<double, 3>> partial(static_cast<std::size_t>(T), {0, 0, 0});
+    std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
+    parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
+      auto& acc = partial[static_cast<std::size_t>(t)];
+      for (std::size_t i = b; i < e; ++i) {
+        if (p_.flags[i] & kFrozen) continue;
+        const double R = p_.radius[i];
+        ContactInput c;
+        if (!wall_separation(wall, p_.x[i], p_.y[i], p_.z[i], R, c.delx, c.dely, c.delz)) {
+          h.s0[i] = h.s1[i] = h.s2[i] = 0.0;
+          continue;
+        }
+        c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
+        c.radsum = R;
+        c.hertz_a = R;
+        c.hertz_b = 1.0;
+        c.hertz_den = 1.0;
+        c.vr1 = p_.vx[i] - vwall[0];
+        c.vr2 = p_.vy[i] - vwall[1];
+        c.vr3 = p_.vz[i] - vwall[2];
+        c.ws1 = R * p_.wx[i];
+        c.ws2 = R * p_.wy[i];
+        c.ws3 = R * p_.wz[i];
+        c.meff = p_.mass[i];
+        c.mu = wall.mu;
+        double sh[3] = {h.s0[i], h.s1[i], h.s2[i]};
+        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
+        h.s0[i] = sh[0];
+        h.s1[i] = sh[1];
+        h.s2[i] = sh[2];
+        p_.fx[i] += o.fx;
+        p_.fy[i] += o.fy;
+        p_.fz[i] += o.fz;
+        p_.tx[i] -= R * o.tor1;
+        p_.ty[i] -= R * o.tor2;
+        p_.tz[i] -= R * o.tor3;
+        acc[0] += o.fx;
+        acc[1] += o.fy;
+        acc[2] += o.fz;
+        if constexpr (Record) {
+          const double r = std::sqrt(c.rsq);
+          Contact k{static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w)};
+          k.nx = c.delx / r;
+          k.ny = c.dely / r;
+          k.nz = c.delz / r;
+          k.fnx = c.delx * o.ccel;
+          k.fny = c.dely * o.ccel;
+          k.fnz = c.delz * o.ccel;
+          k.ftx = o.fs1;
+          k.fty = o.fs2;
+          k.ftz = o.fs3;
+          k.overlap = R - r;
+          rec[static_cast<std::size_t>(t)].push_back(k);
+        }
+      }
+    });
+    wall_force_[w] = {0, 0, 0};
+    for (int t = 0; t < T; ++t)
+      for (int a = 0; a < 3; ++a) wall_force_[w][static_cast<std::size_t>(a)] += partial[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
+    if constexpr (Record)
+      for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
+  }
+}
+
+void Simulation::body_forces() {
+  const std::size_t n = p_.size();
+  const auto g = cfg_.gravity;
+  parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (p_.flags[i] & kFrozen) continue;
+      const double m = p_.mass[i];
+      p_.fx[i] += m * g[0];
+      p_.fy[i] += m * g[1];
+      p_.fz[i] += m * g[2];
+    }
+  });
+}
+
+void Simulation::compute_forces(bool update_history) {
+  const std::size_t n = p_.size();
+  {
+    ScopedPhase sp(timers_, Phase::pair);
+    std::fill(p_.fx.begin(), p_.fx.end(), 0.0);
+    std::fill(p_.fy.begin(), p_.fy.end(), 0.0);
+    std::fill(p_.fz.begin(), p_.fz.end(), 0.0);
+    std::fill(p_.tx.begin(), p_.tx.end(), 0.0);
+    std::fill(p_.ty.begin(), p_.ty.end(), 0.0);
+    std::fill(p_.tz.begin(), p_.tz.end(), 0.0);
+    const bool hertz = cfg_.contact.law == ContactLaw::hertz;
+    if (record_) {
+      hertz ? pair_forces<ContactLaw::hertz, true>(update_history)
+            : pair_forces<ContactLaw::hooke, true>(update_history);
+    } else {
+      hertz ? pair_forces<ContactLaw::hertz, false>(update_history)
+            : pair_forces<ContactLaw::hooke, false>(update_history);
+    }
+  }
+  {
+    ScopedPhase sp(timers_, Phase::walls);
+    body_forces();
+    const bool hertz = cfg_.contact.law == ContactLaw::hertz;
+    if (record_) {
+      hertz ? wall_forces<ContactLaw::hertz, true>(update_history)
+            : wall_forces<ContactLaw::hooke, true>(update_history);
+    } else {
+      hertz ? wall_forces<ContactLaw::hertz, false>(update_history)
+            : wall_forces<ContactLaw::hooke, false>(update_history);
+    }
+    // 2-D mode: no force out of the x-z plane, no spin about x or z
+    for (std::size_t i = 0; i < n; ++i)
+      if (p_.flags[i] & kPlanar) {
+        p_.fy[i] = 0.0;
+        p_.tx[i] = 0.0;
+        p_.tz[i] = 0.0;
+        p_.vy[i] = 0.0;
+        p_.wx[i] = 0.0;
+        p_.wz[i] = 0.0;
+      }
+  }
+  record_ = false;
+  check_guard();
+}
+
+void Simulation::check_guard() const {
+  if (max_overlap_ > cfg_.max_overlap && max_overlap_pair_ >= 0) {
+    const auto& nb = nlist_.rows();
+    const auto k = static_cast<std::size_t>(max_overlap_pair_);
+    const auto j = static_cast<std::size_t>(nb.j[k]);
+    const auto row = static_cast<std::size_t>(
+        std::upper_bound(nb.offsets.begin(), nb.offsets.end(), max_overlap_pair_) - nb.offsets.begin() - 1);
+    std::ostringstream m;
+    m << "step " << step_ << ": overlap " << max_overlap_ << " d_p between particles id "
+      << p_.id[row] << " and id " << p_.id[j] << " exceeds the guard " << cfg_.max_overlap
+      << " d_p (time step too large for the stiffness, or particles inserted overlapping)";
+    throw SimulationError(m.str());
+  }
+}
+
+void Simulation::initial_integrate() {
+  const double dtf = 0.5 * cfg_.dt;
+  const double dtv = cfg_.dt;
+  const double dtfrotate = dtf / kInertia;
+  parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (p_.flags[i] & kFrozen) {  // prescribed motion only
+        p_.x[i] += dtv * p_.vx[i];
+        p_.y[i] += dtv * p_.vy[i];
+        p_.z[i] += dtv * p_.vz[i];
+        continue;
+      }
+      const double dtfm = dtf / p_.mass[i];
+      p_.vx[i] += dtfm * p_.fx[i];
+      p_.vy[i] += dtfm * p_.fy[i];
+      p_.vz[i] += dtfm * p_.fz[i];
+      p_.x[i] += dtv * p_.vx[i];
+      p_.y[i] += dtv * p_.vy[i];
+      p_.z[i] += dtv * p_.vz[i];
+      const double dtirotate = dtfrotate / (p_.radius[i] * p_.radius[i] * p_.mass[i]);
+      p_.wx[i] += dtirotate * p_.tx[i];
+      p_.wy[i] += dtirotate * p_.ty[i];
+      p_.wz[i] += dtirotate * p_.tz[i];
+    }
+  });
+  for (auto& w : cfg_.walls) w.advance(cfg_.dt);
+}
+
+void Simulation::final_integrate() {
+  const double dtf = 0.5 * cfg_.dt;
+  const double dtfrotate = dtf / kInertia;
+  parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (p_.flags[i] & kFrozen) continue;
+      const double dtfm = dtf / p_.mass[i];
+      p_.vx[i] += dtfm * p_.fx[i];
+      p_.vy[i] += dtfm * p_.fy[i];
+      p_.vz[i] += dtfm * p_.fz[i];
+      const double dtirotate = dtfrotate / (p_.radius[i] * p_.radius[i] * p_.mass[i]);
+      p_.wx[i] += dtirotate * p_.tx[i];
+      p_.wy[i] += dtirotate * p_.ty[i];
+      p_.wz[i] += dtirotate * p_.tz[i];
+    }
+  });
+}
+
+void Simulation::setup() {
+  {
+    ScopedPhase sp(timers_, Phase::neighbor);
+    rebuild();
+  }
+  compute_forces(false);
+  setup_done_ = true;
+}
+
+void Simulation::step() {
+  if (!setup_done_) setup();
+  {
+    ScopedPhase sp(timers_, Phase::integrate);
+    initial_integrate();
+  }
+  {
+    ScopedPhase sp(timers_, Phase::neighbor);
+    if (needs_rebuild()) rebuild();
+  }
+  compute_forces(true);
+  {
+    ScopedPhase sp(timers_, Phase::integrate);
+    final_integrate();
+  }
+  ++step_;
+  time_ += cfg_.dt;
+}
+
+void Simulation::run(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) step();
+}
+
+void Simulation::evaluate_contacts() {
+  if (force_rebuild_ || !setup_done_) {
+    ScopedPhase sp(timers_, Phase::neighbor);
+    rebuild();
+  }
+  // evaluate on copies of the history and forces so that a run going on is not disturbed
+  NeighborRows saved = nlist_.rows();
+  std::vector<WallHistory> saved_walls = wall_hist_;
+  std::vector<double> f[6] = {p_.fx, p_.fy, p_.fz, p_.tx, p_.ty, p_.tz};
+  const auto saved_wall_force = wall_force_;
+  record_ = true;
+  compute_forces(false);
+  nlist_.rows() = std::move(saved);
+  wall_hist_ = std::move(saved_walls);
+  if (setup_done_) {
+    p_.fx.swap(f[0]); p_.fy.swap(f[1]); p_.fz.swap(f[2]);
+    p_.tx.swap(f[3]); p_.ty.swap(f[4]); p_.tz.swap(f[5]);
+    wall_force_ = saved_wall_force;
+  }
+}
+
+double Simulation::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (p_.flags[i] & kFrozen) continue;
+    const double m = p_.mass[i];
+    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    const double w2 = p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i];
+    e += 0.5 * m * v2 + 0.5 * kInertia * m * p_.radius[i] * p_.radius[i] * w2;
+  }
+  return e;
+}
+
+std::size_t Simulation::mobile_count() const {
+  std::size_t c = 0;
+  for (auto f : p_.flags) c += !(f & kFrozen);
+  return c;
+}
+
+}  // namespace forceline::core

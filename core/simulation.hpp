@@ -1,0 +1,142 @@
+#pragma once
+// One realisation's DEM: particles, box, walls and the velocity-Verlet loop of LAMMPS
+// `fix nve/sphere` (half kick, drift, neighbours, forces, half kick). The driver owns the
+// neighbour list, periodic images, Newton's third law and the accumulation; the contact law
+// is chosen once per force call. Results are bitwise reproducible for a fixed thread count.
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/box.hpp"
+#include "core/cell_grid.hpp"
+#include "core/contact_model.hpp"
+#include "core/neighbor_list.hpp"
+#include "core/particles.hpp"
+#include "core/timers.hpp"
+#include "core/walls.hpp"
+
+namespace forceline::core {
+
+struct SimulationConfig {
+  ContactParams contact;
+  double dt = 1e-4;
+  double skin = 0.1;                        // neighbour skin, in d_p
+  std::array<double, 3> gravity{0, 0, -1};  // acceleration on mobile particles
+  Box box;
+  std::vector<Wall> walls;
+  int threads = 1;                          // OpenMP threads inside this realisation
+  double max_overlap = 0.1;                 // blow-up guard: largest overlap allowed, in d_p
+};
+
+// A NaN or a runaway overlap: the message names step, particle and cause.
+class SimulationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One contact of the network at the last force evaluation that recorded it. For a wall
+// contact j_index is -1 and wall the wall's index; the normal n points from j (or the wall's
+// contact point) to i; forces act on i.
+struct Contact {
+  std::int32_t i = 0, j = -1, wall = -1;
+  double nx = 0, ny = 0, nz = 0;
+  double fnx = 0, fny = 0, fnz = 0;  // normal force on i
+  double ftx = 0, fty = 0, ftz = 0;  // tangential force on i
+  double overlap = 0;
+};
+
+class Simulation {
+ public:
+  Simulation(SimulationConfig config, Particles particles);
+
+  // Neighbour build and a force evaluation without history update (LAMMPS' setup).
+  void setup();
+  void step();
+  void run(std::int64_t steps);
+
+  Particles& particles() { return p_; }
+  const Particles& particles() const { return p_; }
+  const SimulationConfig& config() const { return cfg_; }
+  std::vector<Wall>& walls() { return cfg_.walls; }
+  std::int64_t step_count() const { return step_; }
+  double time() const { return time_; }
+  void set_clock(std::int64_t step, double time) { step_ = step; time_ = time; }
+  const PhaseTimers& timers() const { return timers_; }
+  PhaseTimers& timers() { return timers_; }
+  const NeighborRows& neighbors() const { return nlist_.rows(); }
+  std::int64_t rebuild_count() const { return rebuilds_; }
+
+  // Translational plus rotational kinetic energy of the mobile particles.
+  double kinetic_energy() const;
+  std::size_t mobile_count() const;
+  // Force exerted by wall w on the grains at the last force evaluation.
+  const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }
+  // Largest overlap at the last force evaluation (in d_p) and the pair's particle ids.
+  double max_overlap() const { return max_overlap_; }
+
+  // Particles were appended to particles() (or their positions reset): they join the
+  // neighbour list at the next step, with no contact history.
+  void particles_added();
+  // Removes the particles with keep[i] == 0, keeping the history of the others.
+  void remove_particles(const std::vector<unsigned char>& keep);
+
+  // The next force evaluation also records the contact network (read with contacts()).
+  void record_contacts_next() { record_ = true; }
+  const std::vector<Contact>& contacts() const { return contacts_; }
+  // Evaluates forces now (no history update) and records the network: for a state read
+  // from a file or at the end of a run.
+  void evaluate_contacts();
+
+  // Per-wall shear history, for checkpoints (s0, s1, s2 per particle).
+  struct WallHistory {
+    std::vector<double> s0, s1, s2;
+  };
+  std::vector<WallHistory>& wall_history() { return wall_hist_; }
+  NeighborList& neighbor_list() { return nlist_; }
+  // Reference positions of the last neighbour build (the rebuild test uses them).
+  std::array<std::vector<double>, 3>& reference_positions() { return ref_; }
+
+ private:
+  void rebuild();
+  bool needs_rebuild() const;
+  void compute_forces(bool update_history);
+  template <ContactLaw Law, bool Record>
+  void pair_forces(bool update_history);
+  template <ContactLaw Law, bool Record>
+  void pair_rows(std::size_t begin, std::size_t end, double* fx, double* fy, double* fz,
+                 double* tx, double* ty, double* tz, bool update_history, double& max_ov,
+                 std::int32_t& max_pair);
+  template <ContactLaw Law, bool Record>
+  void wall_forces(bool update_history);
+  void body_forces();
+  void initial_integrate();
+  void final_integrate();
+  void check_guard() const;
+
+  SimulationConfig cfg_;
+  Particles p_;
+  CellGrid grid_;
+  NeighborList nlist_;
+  std::vector<WallHistory> wall_hist_;
+  std::vector<std::array<double, 3>> wall_force_;
+  std::array<std::vector<double>, 3> ref_;
+  std::vector<std::int32_t> prev_index_;
+  std::vector<std::int32_t> order_scratch_;
+  std::vector<unsigned char> scratch_;
+  std::vector<std::vector<double>> thread_buf_;  // per-thread force/torque (6 x n), t >= 1
+  std::vector<Contact> contacts_;
+  PhaseTimers timers_;
+  std::int64_t step_ = 0;
+  std::int64_t rebuilds_ = 0;
+  double time_ = 0.0;
+  double max_overlap_ = 0.0;
+  std::int32_t max_overlap_pair_ = -1;
+  bool force_rebuild_ = true;
+  bool record_ = false;
+  bool setup_done_ = false;
+  double cell_cut_ = 0.0;
+};
+
+}  // namespace forceline::core

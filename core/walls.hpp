@@ -1,0 +1,67 @@
+#pragma once
+// Analytic walls as in LAMMPS `fix wall/gran`: a contact with an infinite-mass,
+// infinite-radius partner (m_eff = m_i, R_eff = R_i), with its own friction mu_w and shear
+// history per particle. Planes are normal to an axis; cylinders are along z and may be
+// finite (a tube with a bottom rim and a top edge: a zero-thickness surface whose nearest
+// point to a sphere is found in the meridional plane, so grains can pass under the rim).
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace forceline::core {
+
+enum class WallKind { plane, cylinder };
+
+struct Wall {
+  WallKind kind = WallKind::plane;
+  std::string name;     // for loads and messages ("floor", "left", "tube")
+  double mu = 0.5;      // wall friction; 0 = frictionless
+  // plane: normal to `axis`, at `position` (LAMMPS xplane/yplane/zplane)
+  int axis = 2;
+  double position = 0.0;
+  // cylinder along z: centre (cx, cy), radius; z extent [zlo, zhi] (infinite by default)
+  double cx = 0.0, cy = 0.0, radius = 1.0;
+  double zlo = -std::numeric_limits<double>::infinity();
+  double zhi = std::numeric_limits<double>::infinity();
+  // rigid translation velocity (plane: along its axis; cylinder: along z)
+  double velocity = 0.0;
+
+  // Moves the wall by its velocity over dt.
+  void advance(double dt) {
+    if (velocity == 0.0) return;
+    if (kind == WallKind::plane) {
+      position += velocity * dt;
+    } else {
+      zlo += velocity * dt;
+      zhi += velocity * dt;
+    }
+  }
+};
+
+// The vector from a wall's nearest point to a sphere centre; false when farther than R.
+// Conventions of fix wall/gran: del = centre - contact point, contact when |del| <= R.
+inline bool wall_separation(const Wall& w, double x, double y, double z, double R, double& dx,
+                            double& dy, double& dz) {
+  if (w.kind == WallKind::plane) {
+    dx = dy = dz = 0.0;
+    const double p[3] = {x, y, z};
+    const double d = p[w.axis] - w.position;
+    if (std::fabs(d) > R) return false;
+    (w.axis == 0 ? dx : w.axis == 1 ? dy : dz) = d;
+    return true;
+  }
+  const double ox = x - w.cx, oy = y - w.cy;
+  const double delxy = std::sqrt(ox * ox + oy * oy);
+  const double drho = delxy - w.radius;  // < 0 inside
+  if (std::fabs(drho) > R || delxy == 0.0) return false;
+  double dzz = 0.0;
+  if (z < w.zlo) dzz = z - w.zlo;
+  else if (z > w.zhi) dzz = z - w.zhi;
+  if (dzz * dzz + drho * drho > R * R) return false;
+  dx = drho / delxy * ox;
+  dy = drho / delxy * oy;
+  dz = dzz;
+  return true;
+}
+
+}  // namespace forceline::core

@@ -1,0 +1,19 @@
+include(doctest)
+# One doctest executable per library; every .cpp in the folder is part of it, so a new test
+# file needs no edit here. Tests that need an external program (lmp, h5py, slurmd) skip with
+# a visible message unless FORCELINE_REQUIRE_<PROGRAM>=1, which .ci/run sets.
+function(forceline_test_suite name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp ${sources})
+  target_link_libraries(${name} PRIVATE doctest::doctest ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    FORCELINE_BINARY_DIR="${CMAKE_BINARY_DIR}" FORCELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+
+forceline_test_suite(test_core core forceline::core)
+forceline_test_suite(test_closure closure forceline::closure)
