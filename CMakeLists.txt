@@ -42,6 +42,7 @@ if(NOT FORCELINE_GIT_REV)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(ensemble)
 add_subdirectory(closure)
 add_subdirectory(apps)
 if(FORCELINE_BUILD_BENCH)

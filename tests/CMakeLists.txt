@@ -17,3 +17,4 @@ endfunction()
 
 forceline_test_suite(test_core core forceline::core)
 forceline_test_suite(test_closure closure forceline::closure)
+forceline_test_suite(test_ensemble ensemble forceline::ensemble)

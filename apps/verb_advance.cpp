@@ -1,0 +1,176 @@
+// forceline advance: advance a state (a LAMMPS dump, or a lattice) by N steps under a JSON
+// contact model, write the final dump and print the timings per phase.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include "apps/verbs.hpp"
+#include "core/lammps_dump.hpp"
+#include "core/lattice.hpp"
+#include "core/simulation.hpp"
+#include "ensemble/json_reader.hpp"
+#include "ensemble/model_config.hpp"
+
+namespace forceline::apps {
+
+namespace {
+
+const char* kHelp = R"(usage: forceline advance CONFIG.json [--steps N] [--in DUMP] [--out DUMP]
+                         [--threads T] [--frozen-types T1,T2,...]
+
+Advances a state by N steps and writes the final LAMMPS dump (17 significant digits).
+CONFIG.json holds the model (contact, dt, skin, gravity, box, walls, threads; see
+docs/CONFIG.md), "steps", "initial" ({"dump": FILE, "frozen_types": [..]} or
+{"lattice": {"n": [nx,ny,nz], "spacing": s, "origin": [..], "diameter": [dmin,dmax],
+"jitter": j, "speed": v, "seed": k}}) and "output" ({"dump": FILE}).
+Command-line options override the file.
+)";
+
+struct Options {
+  std::string config;
+  std::int64_t steps = -1;
+  std::string in, out;
+  int threads = 0;
+  std::vector<int> frozen_types;
+  bool frozen_given = false;
+};
+
+Options parse(const Args& args) {
+  Options o;
+  for (std::size_t k = 0; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    auto value = [&]() -> const std::string& {
+      if (k + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
+      return args[++k];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      std::exit(0);
+    } else if (a == "--steps") {
+      o.steps = std::stoll(value());
+    } else if (a == "--in") {
+      o.in = value();
+    } else if (a == "--out") {
+      o.out = value();
+    } else if (a == "--threads") {
+      o.threads = std::stoi(value());
+    } else if (a == "--frozen-types") {
+      o.frozen_given = true;
+      std::string v = value();
+      for (std::size_t p = 0; p < v.size();) {
+        const std::size_t q = v.find(',', p);
+        o.frozen_types.push_back(std::stoi(v.substr(p, q - p)));
+        p = q == std::string::npos ? v.size() : q + 1;
+      }
+    } else if (!a.empty() && a[0] == '-') {
+      throw std::invalid_argument("unknown option " + a + " (see forceline advance --help)");
+    } else if (o.config.empty()) {
+      o.config = a;
+    } else {
+      throw std::invalid_argument("unexpected argument " + a);
+    }
+  }
+  if (o.config.empty()) throw std::invalid_argument("missing CONFIG.json (see forceline advance --help)");
+  return o;
+}
+
+}  // namespace
+
+int verb_advance(const Args& args) {
+  Options o = parse(args);
+  const nlohmann::json j = ensemble::load_json_file(o.config);
+  ensemble::JsonReader r(j, o.config);
+  core::SimulationConfig cfg = ensemble::read_simulation_config(r);
+  std::int64_t steps = r.integer("steps", 0);
+  if (o.steps >= 0) steps = o.steps;
+  if (steps < 0) r.fail("steps", "must be >= 0");
+  if (o.threads > 0) cfg.threads = o.threads;
+
+  core::Particles particles;
+  std::string source;
+  if (!o.in.empty() || (r.has("initial") && r.json().at("initial").contains("dump"))) {
+    std::string dump = o.in;
+    std::vector<int> frozen = o.frozen_types;
+    if (r.has("initial")) {
+      ensemble::JsonReader ini = r.object("initial");
+      if (dump.empty()) dump = ini.string("dump");
+      else ini.string("dump", "");
+      if (ini.has("frozen_types") && !o.frozen_given)
+        for (double t : ini.numbers("frozen_types", 0)) frozen.push_back(static_cast<int>(t));
+      else ini.mark_read("frozen_types");
+      ini.mark_read("lattice");
+      ini.finish();
+    }
+    const auto frames = core::read_dump(dump);
+    if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
+    particles = core::particles_from_frame(frames.back(), dump, frozen);
+    source = dump;
+  } else {
+    ensemble::JsonReader ini = r.object("initial");
+    ensemble::JsonReader l = ini.object("lattice");
+    core::LatticeSpec s;
+    const auto n = l.numbers("n", 3);
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (n[a] < 1 || n[a] != std::floor(n[a])) l.fail("n", "expected three positive integers");
+      s.n[a] = static_cast<int>(n[a]);
+    }
+    const auto d = l.numbers("diameter", 2, {0.8, 1.2});
+    if (!(d[0] > 0) || d[1] < d[0]) l.fail("diameter", "expected [dmin, dmax] with 0 < dmin <= dmax");
+    s.d_min = d[0];
+    s.d_max = d[1];
+    s.spacing = l.positive("spacing", 1.25 * d[1]);
+    if (s.spacing < d[1]) l.fail("spacing", "lattice spacing is smaller than the largest diameter: grains would overlap");
+    const auto org = l.numbers("origin", 3, {cfg.box.lo[0], cfg.box.lo[1], cfg.box.lo[2]});
+    s.origin = {org[0], org[1], org[2]};
+    s.jitter = l.non_negative("jitter", 0.0);
+    s.speed = l.non_negative("speed", 0.0);
+    s.seed = static_cast<std::uint64_t>(l.integer("seed", 1));
+    l.finish();
+    ini.finish();
+    particles = core::make_lattice(s);
+    source = "lattice";
+  }
+  std::string out = o.out;
+  if (r.has("output")) {
+    ensemble::JsonReader w = r.object("output");
+    if (out.empty()) out = w.string("dump", "");
+    else w.string("dump", "");
+    w.finish();
+  }
+  r.finish();
+  if (particles.size() == 0) throw std::runtime_error(o.config + ": the initial state has no particle");
+
+  double min_mass = particles.mass[0];
+  for (double m : particles.mass) min_mass = std::min(min_mass, m);
+  ensemble::validate_time_step(cfg, min_mass, o.config);
+
+  core::Simulation sim(cfg, std::move(particles));
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.setup();
+  sim.timers().reset();
+  const auto t1 = std::chrono::steady_clock::now();
+  sim.run(steps);
+  const auto t2 = std::chrono::steady_clock::now();
+  const double wall = std::chrono::duration<double>(t2 - t1).count();
+  const double n = static_cast<double>(sim.particles().size());
+  std::printf("forceline advance: %zu particles from %s, %lld steps, %d thread(s)\n",
+              sim.particles().size(), source.c_str(), static_cast<long long>(steps), cfg.threads);
+  std::printf("setup %.3f s; loop %.3f s; %.1f ns per particle-step; %lld neighbour rebuilds; "
+              "%.2f listed pairs per particle\n",
+              std::chrono::duration<double>(t1 - t0).count(), wall,
+              steps > 0 ? 1e9 * wall / (n * static_cast<double>(steps)) : 0.0,
+              static_cast<long long>(sim.rebuild_count()),
+              static_cast<double>(sim.neighbors().pairs()) / n);
+  std::printf("kinetic energy per mobile particle %.6g m_p g d_p\n",
+              sim.kinetic_energy() / std::max<double>(1.0, static_cast<double>(sim.mobile_count())));
+  std::fputs(sim.timers().table().c_str(), stdout);
+  if (!out.empty()) {
+    core::write_dump_file(out, sim.particles(), sim.config().box, sim.step_count());
+    std::printf("wrote %s\n", out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace forceline::apps

@@ -1,0 +1,9 @@
+# forceline::ensemble: experiments from JSON, realisations, HDF5 states and checkpoints,
+# and (in reducers/) the analysis of the static states.
+file(GLOB ensemble_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/reducers/*.cpp)
+add_library(forceline_ensemble ${ensemble_sources})
+add_library(forceline::ensemble ALIAS forceline_ensemble)
+target_include_directories(forceline_ensemble PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(forceline_ensemble PUBLIC forceline::core nlohmann_json::nlohmann_json
+                      PRIVATE hdf5::hdf5)

@@ -1,0 +1,153 @@
+#include "ensemble/json_reader.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace forceline::ensemble {
+
+namespace {
+std::string type_name(const nlohmann::json& v) {
+  if (v.is_number()) return "number";
+  return v.type_name();
+}
+}  // namespace
+
+nlohmann::json load_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // byte offset -> line and column
+    std::size_t line = 1, col = 1;
+    for (std::size_t k = 0; k + 1 < e.byte && k < text.size(); ++k) {
+      if (text[k] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw ConfigError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                      ": JSON syntax error: " + e.what());
+  }
+}
+
+void JsonReader::fail(const std::string& message) const {
+  throw ConfigError(file_ + ": " + (path_.empty() ? "/" : path_) + ": " + message);
+}
+void JsonReader::fail(const std::string& key, const std::string& message) const {
+  throw ConfigError(file_ + ": " + path_ + "/" + key + ": " + message);
+}
+
+const nlohmann::json& JsonReader::at(const std::string& key) {
+  if (!j_.is_object()) fail("expected an object, got " + type_name(j_));
+  read_.insert(key);
+  if (!j_.contains(key)) fail(key, "required key is missing");
+  return j_.at(key);
+}
+
+double JsonReader::number(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_number()) fail(key, "expected a number, got " + type_name(v));
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) fail(key, "must be finite");
+  return d;
+}
+double JsonReader::number(const std::string& key, double fallback) {
+  read_.insert(key);
+  return has(key) ? number(key) : fallback;
+}
+double JsonReader::positive(const std::string& key) {
+  const double d = number(key);
+  if (!(d > 0)) fail(key, "must be > 0, got " + std::to_string(d));
+  return d;
+}
+double JsonReader::positive(const std::string& key, double fallback) {
+  read_.insert(key);
+  return has(key) ? positive(key) : fallback;
+}
+double JsonReader::non_negative(const std::string& key, double fallback) {
+  read_.insert(key);
+  if (!has(key)) return fallback;
+  const double d = number(key);
+  if (!(d >= 0)) fail(key, "must be >= 0, got " + std::to_string(d));
+  return d;
+}
+std::int64_t JsonReader::integer(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_number_integer()) fail(key, "expected an integer, got " + type_name(v));
+  return v.get<std::int64_t>();
+}
+std::int64_t JsonReader::integer(const std::string& key, std::int64_t fallback) {
+  read_.insert(key);
+  return has(key) ? integer(key) : fallback;
+}
+bool JsonReader::boolean(const std::string& key, bool fallback) {
+  read_.insert(key);
+  if (!has(key)) return fallback;
+  const auto& v = at(key);
+  if (!v.is_boolean()) fail(key, "expected true or false, got " + type_name(v));
+  return v.get<bool>();
+}
+std::string JsonReader::string(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_string()) fail(key, "expected a string, got " + type_name(v));
+  return v.get<std::string>();
+}
+std::string JsonReader::string(const std::string& key, const std::string& fallback) {
+  read_.insert(key);
+  return has(key) ? string(key) : fallback;
+}
+std::string JsonReader::choice(const std::string& key, const std::vector<std::string>& allowed,
+                               const std::string& fallback) {
+  const std::string s = string(key, fallback);
+  for (const auto& a : allowed)
+    if (s == a) return s;
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  fail(key, "'" + s + "' is not one of: " + list);
+}
+std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size) {
+  const auto& v = at(key);
+  if (!v.is_array()) fail(key, "expected an array of " + std::to_string(size) + " numbers, got " + type_name(v));
+  if (size && v.size() != size) fail(key, "expected " + std::to_string(size) + " numbers, got " + std::to_string(v.size()));
+  std::vector<double> out;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!v[k].is_number()) fail(key + "/" + std::to_string(k), "expected a number, got " + type_name(v[k]));
+    out.push_back(v[k].get<double>());
+    if (!std::isfinite(out.back())) fail(key + "/" + std::to_string(k), "must be finite");
+  }
+  return out;
+}
+std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size,
+                                        std::vector<double> fallback) {
+  read_.insert(key);
+  return has(key) ? numbers(key, size) : fallback;
+}
+JsonReader JsonReader::object(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_object()) fail(key, "expected an object, got " + type_name(v));
+  return JsonReader(v, file_, path_ + "/" + key);
+}
+std::vector<JsonReader> JsonReader::array_of_objects(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_array()) fail(key, "expected an array, got " + type_name(v));
+  std::vector<JsonReader> out;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!v[k].is_object()) fail(key + "/" + std::to_string(k), "expected an object, got " + type_name(v[k]));
+    out.emplace_back(v[k], file_, path_ + "/" + key + "/" + std::to_string(k));
+  }
+  return out;
+}
+void JsonReader::finish() const {
+  if (!j_.is_object()) return;
+  for (auto it = j_.begin(); it != j_.end(); ++it)
+    if (!read_.count(it.key())) fail(it.key(), "unknown key (misspelt?)");
+}
+
+}  // namespace forceline::ensemble

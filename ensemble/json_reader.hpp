@@ -1,0 +1,67 @@
+#pragma once
+// Strict reading of JSON configuration: every value is read through a Reader that knows
+// its key path, so an error names the file and the path (e.g. "run.json: /contact/kn:
+// expected a number, got string"), and finish() rejects keys nobody read (typos).
+#include <nlohmann/json.hpp>
+
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace forceline::ensemble {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses a JSON file; a syntax error names the file, line and column.
+nlohmann::json load_json_file(const std::string& path);
+
+class JsonReader {
+ public:
+  JsonReader(const nlohmann::json& j, std::string file, std::string path = "")
+      : j_(j), file_(std::move(file)), path_(std::move(path)) {}
+
+  bool has(const std::string& key) const { return j_.is_object() && j_.contains(key); }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+  const nlohmann::json& json() const { return j_; }
+
+  // Required and optional scalars; `lo`/`hi` bound numbers (inclusive unless strict).
+  double number(const std::string& key);
+  double number(const std::string& key, double fallback);
+  double positive(const std::string& key);
+  double positive(const std::string& key, double fallback);
+  double non_negative(const std::string& key, double fallback);
+  std::int64_t integer(const std::string& key);
+  std::int64_t integer(const std::string& key, std::int64_t fallback);
+  bool boolean(const std::string& key, bool fallback);
+  std::string string(const std::string& key);
+  std::string string(const std::string& key, const std::string& fallback);
+  std::string choice(const std::string& key, const std::vector<std::string>& allowed,
+                     const std::string& fallback);
+  std::vector<double> numbers(const std::string& key, std::size_t size);
+  std::vector<double> numbers(const std::string& key, std::size_t size,
+                              std::vector<double> fallback);
+
+  JsonReader object(const std::string& key);
+  std::vector<JsonReader> array_of_objects(const std::string& key);
+
+  // Marks a key as read (validated by hand through json()).
+  void mark_read(const std::string& key) { read_.insert(key); }
+  // Throws for every key of this object that was never read.
+  void finish() const;
+  // An error at this object's path, or at path/key.
+  [[noreturn]] void fail(const std::string& message) const;
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const;
+
+ private:
+  const nlohmann::json& at(const std::string& key);
+  const nlohmann::json& j_;
+  std::string file_, path_;
+  std::set<std::string> read_;
+};
+
+}  // namespace forceline::ensemble

@@ -1,0 +1,144 @@
+// Energy conservation of the integrator and bitwise reproducibility at fixed thread count.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "core_support.hpp"
+
+using namespace forceline;
+
+namespace {
+
+// Elastic potential energy of the Hooke contacts: k_n delta^2 / 2 per overlapping pair.
+double elastic_energy(const core::Simulation& sim) {
+  const auto& p = sim.particles();
+  const auto& nb = sim.neighbors();
+  const auto& box = sim.config().box;
+  double e = 0;
+  for (std::size_t i = 0; i < nb.rows(); ++i)
+    for (auto k = nb.offsets[i]; k < nb.offsets[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(nb.j[static_cast<std::size_t>(k)]);
+      const double dx = core::separation(p.x[i], p.x[j], box.length(0), box.periodic[0]);
+      const double dy = core::separation(p.y[i], p.y[j], box.length(1), box.periodic[1]);
+      const double dz = core::separation(p.z[i], p.z[j], box.length(2), box.periodic[2]);
+      const double d = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (d > 0) e += 0.5 * sim.config().contact.kn * d * d;
+    }
+  return e;
+}
+
+// Max |E(t) - E(0)| / E(0) over a run of duration T for a dense cluster with no damping and
+// no friction: a periodic FCC crystal of nearly equal spheres compressed by 1%, vibrating
+// with random velocities far too small to open a contact. The dynamics is then smooth and
+// non-chaotic, so the three dt follow the same trajectory and the error has a clean order
+// (a dilute gas's contact switching adds a phase-dependent random walk per collision).
+double energy_drift(double dt, double T) {
+  core::SimulationConfig cfg = test::silbert_config();
+  cfg.dt = dt;
+  cfg.contact.gamma_n = 0;
+  cfg.contact.mu = 0;
+  const int cells = 3;
+  const double nn = 0.99;  // nearest-neighbour distance: overlap ~0.01 d_p
+  const double a = nn * std::sqrt(2.0);
+  cfg.box.lo = {0, 0, 0};
+  cfg.box.hi = {cells * a, cells * a, cells * a};
+  cfg.box.periodic = {true, true, true};
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u(-1, 1);
+  core::Particles p;
+  const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  std::int64_t id = 1;
+  for (int i = 0; i < cells; ++i)
+    for (int j = 0; j < cells; ++j)
+      for (int k = 0; k < cells; ++k)
+        for (const auto& b : basis) {
+          const double r = 0.5 * (1 + 0.002 * u(rng));
+          const std::size_t q = p.add(id++, (i + b[0] + 0.25) * a, (j + b[1] + 0.25) * a,
+                                      (k + b[2] + 0.25) * a, r, test::sphere_mass(r));
+          p.vx[q] = 0.05 * u(rng);
+          p.vy[q] = 0.05 * u(rng);
+          p.vz[q] = 0.05 * u(rng);
+        }
+  core::Simulation sim(cfg, p);
+  sim.setup();
+  const double e0 = sim.kinetic_energy() + elastic_energy(sim);
+  double worst = 0;
+  const auto steps = static_cast<std::int64_t>(std::llround(T / dt));
+  for (std::int64_t s = 0; s < steps; ++s) {
+    sim.step();
+    if (s % 10 == 0) worst = std::max(worst, std::fabs(sim.kinetic_energy() + elastic_energy(sim) - e0) / e0);
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("energy error of a dense elastic frictionless cluster shrinks as dt^2") {
+  const double T = 2.5;  // 1e5 steps at the smallest dt
+  const double dts[3] = {1e-4, 5e-5, 2.5e-5};
+  double err[3];
+  for (int k = 0; k < 3; ++k) {
+    err[k] = energy_drift(dts[k], T);
+    MESSAGE("dt = " << dts[k] << ": max relative energy error " << err[k]);
+  }
+  const double o1 = std::log2(err[0] / err[1]), o2 = std::log2(err[1] / err[2]);
+  MESSAGE("observed orders " << o1 << ", " << o2);
+  // velocity Verlet is symplectic and second order: its energy error is a bounded
+  // oscillation of size ~ (omega dt)^2; +-0.1 allows the higher-order share at dt = 1e-4
+  CHECK(o1 == doctest::Approx(2.0).epsilon(0.05));
+  CHECK(o2 == doctest::Approx(2.0).epsilon(0.05));
+}
+
+namespace {
+
+core::Particles deposit_run(int threads) {
+  core::SimulationConfig cfg = test::silbert_config();
+  cfg.gravity = {0, 0, -1};
+  cfg.threads = threads;
+  cfg.box.lo = {0, 0, -1};
+  cfg.box.hi = {10, 10, 30};
+  cfg.box.periodic = {true, true, false};
+  core::Wall floor;
+  cfg.walls = {floor};
+  core::Simulation sim(cfg, test::lattice_cluster(8, 8, 10, 1.25, 0.5, 7, {0, 0, 1.0}));
+  sim.run(3000);
+  return sim.particles();
+}
+
+bool bitwise_equal(const core::Particles& a, const core::Particles& b) {
+  bool same = a.size() == b.size();
+  if (!same) return false;
+  const_cast<core::Particles&>(a).for_each_field([&](const char* name, auto& va, bool) {
+    b.for_each_field([&](const char* nb, const auto& vb, bool) {
+      if (std::strcmp(name, nb) != 0) return;
+      if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>) {
+        if (std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
+          MESSAGE("field " << name << " differs");
+          same = false;
+        }
+      }
+    });
+  });
+  return same;
+}
+
+}  // namespace
+
+TEST_CASE("same input and thread count give bitwise the same state (1 and 2 threads)") {
+  for (int threads : {1, 2}) {
+    const core::Particles a = deposit_run(threads);
+    const core::Particles b = deposit_run(threads);
+    CHECK_MESSAGE(bitwise_equal(a, b), "threads = " << threads);
+  }
+  // 1 and 2 threads sum forces in a different order: equal to round-off, not bitwise
+  const core::Particles a = deposit_run(1), b = deposit_run(2);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t k = test::index_of(b, a.id[i]);
+    worst = std::max(worst, std::fabs(a.z[i] - b.z[k]));
+  }
+  MESSAGE("max |z(1 thread) - z(2 threads)| after 3000 steps: " << worst);
+  CHECK(worst < 1e-6);  // chaotic growth of round-off over 0.3 time units stays tiny
+}
