@@ -276,6 +276,7 @@ Solution Integrator::run() {
   store(cur, nullptr);
   (void)prev_stored;
 
+  VectorXd residual(n_), correction(n_), Gnew;
   VectorXd w(n_ + 1), m_old(n_ + 1), m_new(n_ + 1), mbar(n_ + 1), Gold;
   Coeffs c_old, c_new;
   for (int step = 0; step < nz; ++step) {
@@ -316,11 +317,24 @@ Solution Integrator::run() {
     // Non-periodic: A and B vanish on the end faces, whose fluxes are the wall terms alone.
     diag[0] -= k * c_new.Gl;
     diag[n_ - 1] += k * c_new.Gr;
+    // The diagonal V + k (A + B) rounds away low bits of the cell measure V when k (A + B)
+    // is much larger, and the step's load balance error is the sum of its residuals; one
+    // refinement with the residual in flux form (which telescopes) restores the balance to
+    // round-off of the loads themselves.
     if (periodic_) {
       solve_cyclic_tridiagonal(lower, diag, upper, rhs, s);
     } else {
       solve_tridiagonal(lower, diag, upper, rhs, s, scratch);
     }
+    fluxes(c_new, s, Gnew);
+    for (int j = 0; j < n_; ++j)
+      residual[j] = (rhs[j] - Vn[j] * s[j]) - k * (Gnew[j + 1] - Gnew[j]);
+    if (periodic_) {
+      solve_cyclic_tridiagonal(lower, diag, upper, residual, correction);
+    } else {
+      solve_tridiagonal(lower, diag, upper, residual, correction, scratch);
+    }
+    s += correction;
     wall_l += k * c_new.Gl * s[0];
     wall_r += k * c_new.Gr * s[n_ - 1];
     sol.wall_load_left -= az * wall_l;  // left wall carries weight when the flux is towards -x

@@ -1,0 +1,104 @@
+// forceline closure CLOSURE.json [--out DIR] [--compare FILE]: integrate the
+// advection-diffusion closure (eqs. 2.4-2.6) and, optionally, compare it with measured
+// tractions. Thin: parses arguments, calls closure/, prints a summary.
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "closure/comparison.hpp"
+#include "closure/config.hpp"
+#include "closure/output.hpp"
+#include "closure/solver.hpp"
+#include "verbs.hpp"
+
+#ifndef FORCELINE_VERSION
+#define FORCELINE_VERSION "unknown"
+#endif
+#ifndef FORCELINE_GIT_REV
+#define FORCELINE_GIT_REV "unknown"
+#endif
+
+namespace forceline::apps {
+
+namespace {
+
+void usage() {
+  std::printf(
+      "usage: forceline closure CLOSURE.json [--out DIR] [--compare FILE]\n\n"
+      "Integrates d sigma_zz/dz = -div(u sigma_zz) + div(D grad sigma_zz) + rho g with\n"
+      "sigma_xz = u sigma_zz - d(D sigma_zz)/dx (Krishnaraj & Nott 2024, eqs. 2.4-2.6) and writes\n"
+      "DIR/NAME.h5 and DIR/NAME_{base,depth,summary}.csv (DIR defaults to '.').\n"
+      "  --compare FILE  measured tractions, CSV (quantity,coordinate,value,stderr) or HDF5\n"
+      "                  (groups base_sigma_zz, base_sigma_xz, wall_shear, wall_shear_left,\n"
+      "                  mean_sigma_zz with datasets coordinate, value, stderr); writes\n"
+      "                  DIR/NAME_compare.csv with L2 and max differences. See docs/CLOSURE.md.\n");
+}
+
+}  // namespace
+
+int verb_closure(const Args& args) {
+  std::string config_path, out_dir = ".", compare_path;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      usage();
+      return 0;
+    }
+    if (a == "--out" || a == "--compare") {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      (a == "--out" ? out_dir : compare_path) = args[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      throw std::invalid_argument("unknown option '" + a + "' (see forceline closure --help)");
+    } else if (config_path.empty()) {
+      config_path = a;
+    } else {
+      throw std::invalid_argument("more than one CLOSURE.json given ('" + a + "')");
+    }
+  }
+  if (config_path.empty()) {
+    usage();
+    return 2;
+  }
+  // Everything that can be rejected is read and checked before any output is written.
+  const closure::ClosureConfig cfg = closure::load_config(config_path);
+  std::vector<closure::Observation> observed;
+  if (!compare_path.empty()) observed = closure::read_observations(compare_path);
+
+  const closure::Solution s = closure::solve(cfg.problem);
+  const std::string provenance = std::string("forceline ") + FORCELINE_VERSION + " (" +
+                                 FORCELINE_GIT_REV + "), forceline closure " + config_path;
+  const auto written = closure::write_outputs(s, cfg, out_dir, provenance);
+
+  const Eigen::Index last = s.levels() - 1;
+  std::printf("closure %s: %s, %d x %d cells, %s, solved in %.3f s\n", cfg.name.c_str(),
+              cfg.problem.geometry.kind.c_str(), cfg.problem.lateral_cells, cfg.problem.depth_steps,
+              s.scheme.c_str(), s.solve_seconds);
+  std::printf("  drift: %s; diffusivity: %s; rho g = %g\n", cfg.problem.drift.description().c_str(),
+              cfg.problem.diffusivity.description().c_str(), cfg.problem.rho_g);
+  std::printf("  base sigma_zz: axis/left %.6g, right %.6g, max %.6g; mean at the base %.6g\n",
+              s.sigma_zz(last, 0), s.sigma_zz(last, s.sigma_zz.cols() - 1),
+              s.sigma_zz.row(last).maxCoeff(), s.mean_sigma_zz[last]);
+  std::printf(
+      "  weight %.10g = base %.10g + walls %.10g (left %.6g, right %.6g) - surcharge "
+      "%.6g; balance error %.2e; min sigma_zz %.3g\n",
+      s.weight, s.base_load, s.wall_load_left + s.wall_load_right, s.wall_load_left,
+      s.wall_load_right, s.initial_load, s.balance_error(), s.min_sigma_zz);
+  for (const auto& w : written) std::printf("  wrote %s\n", w.c_str());
+
+  if (!observed.empty()) {
+    const auto rows = closure::compare(s, cfg.problem.geometry.depth, observed);
+    const std::string path = out_dir + "/" + cfg.name + "_compare.csv";
+    closure::write_text_atomically(path, closure::comparison_csv(rows));
+    std::printf("  comparison with %s:\n", compare_path.c_str());
+    for (const auto& r : rows)
+      std::printf(
+          "    %-16s n=%zu (skipped %zu) L2 %.4g  max %.4g  (rms measured %.4g)  chi2/n %.3g\n",
+          r.quantity.c_str(), r.points, r.skipped, r.l2, r.max_abs, r.rms_measured,
+          r.chi2_per_point);
+    std::printf("  wrote %s\n", path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace forceline::apps
