@@ -112,7 +112,6 @@ class Integrator {
   // from the cell with the wall gradient -alpha u sigma_w / D (second order).
   double wall_flux(const Level& L, bool right_end, double alpha) const {
     const int cell = right_end ? n_ - 1 : 0;
-    const double xw = right_end ? L.xf[n_] : L.xf[0];
     const double uw = right_end ? L.uf[n_] : L.uf[0];
     const double Dw = right_end ? L.D_right : L.D_left;
     const double normal = right_end ? 1.0 : -1.0;
@@ -123,7 +122,6 @@ class Integrator {
       const double denom = 1.0 + normal * half * alpha * uw / Dw;
       if (denom > 0.5) extrap = 1.0 / denom;
     }
-    (void)xw;
     return ((1.0 + alpha) * uw - dD) * extrap;
   }
 
@@ -253,7 +251,6 @@ Solution Integrator::run() {
   sol.min_sigma_zz = s.size() ? s.minCoeff() : 0.0;
 
   int slot = 0;
-  const Level* prev_stored = nullptr;
   Level prev_level;
   auto store = [&](const Level& L, const Level* before) {
     sol.z.push_back(L.z);
@@ -274,7 +271,6 @@ Solution Integrator::run() {
     ++slot;
   };
   store(cur, nullptr);
-  (void)prev_stored;
 
   VectorXd residual(n_), correction(n_), Gnew;
   VectorXd w(n_ + 1), m_old(n_ + 1), m_new(n_ + 1), mbar(n_ + 1), Gold;
