@@ -143,7 +143,19 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
     }
   }
 
+  partition(threads);
+}
+
+void NeighborList::restore(NeighborRows rows, int threads) {
+  cur_ = std::move(rows);
+  old_ = NeighborRows{};
+  partition(std::max(1, threads));
+}
+
+void NeighborList::partition(int threads) {
   // balanced partition by pairs for the force loop
+  const std::size_t n = cur_.rows();
+  const std::size_t npairs = cur_.pairs();
   partition_.assign(static_cast<std::size_t>(threads) + 1, 0);
   std::size_t row = 0;
   for (int t = 1; t < threads; ++t) {

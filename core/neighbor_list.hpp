@@ -40,6 +40,9 @@ class NeighborList {
   NeighborRows& rows() { return cur_; }
   const NeighborRows& rows() const { return cur_; }
 
+  // Installs rows saved in a checkpoint (and recomputes the thread partition).
+  void restore(NeighborRows rows, int threads);
+
   // Row ranges with about equal numbers of pairs, one per thread (deterministic).
   std::span<const std::int32_t> row_partition() const { return partition_; }
 
@@ -48,6 +51,7 @@ class NeighborList {
   std::vector<std::vector<std::int32_t>> thread_j_;
   std::vector<std::int32_t> counts_;
   std::vector<std::int32_t> partition_;
+  void partition(int threads);
 };
 
 // Nearest-image separation on periodic axes: the partner's image is shifted by a period

@@ -42,6 +42,54 @@ Simulation::Simulation(SimulationConfig config, Particles particles)
   }
 }
 
+DynamicState Simulation::export_state() const {
+  DynamicState s;
+  s.rows = nlist_.rows();
+  s.reference = ref_;
+  s.prev_index = prev_index_;
+  for (const auto& h : wall_hist_) {
+    std::vector<double> v(3 * h.s0.size());
+    for (std::size_t i = 0; i < h.s0.size(); ++i) {
+      v[3 * i] = h.s0[i];
+      v[3 * i + 1] = h.s1[i];
+      v[3 * i + 2] = h.s2[i];
+    }
+    s.wall_shear.push_back(std::move(v));
+  }
+  s.walls = cfg_.walls;
+  s.step = step_;
+  s.time = time_;
+  s.force_rebuild = force_rebuild_;
+  s.setup_done = setup_done_;
+  return s;
+}
+
+Simulation::Simulation(SimulationConfig config, Particles particles, const DynamicState& s)
+    : Simulation(std::move(config), std::move(particles)) {
+  const std::size_t n = p_.size();
+  if (s.prev_index.size() != n || s.wall_shear.size() != cfg_.walls.size() ||
+      s.walls.size() != cfg_.walls.size())
+    throw std::invalid_argument("checkpoint state does not match the particles or the walls");
+  if (s.setup_done && (s.rows.rows() != n || s.reference[0].size() != n))
+    throw std::invalid_argument("checkpoint neighbour list does not match the particles");
+  nlist_.restore(s.rows, cfg_.threads);
+  ref_ = s.reference;
+  prev_index_ = s.prev_index;
+  for (std::size_t w = 0; w < wall_hist_.size(); ++w) {
+    if (s.wall_shear[w].size() != 3 * n) throw std::invalid_argument("checkpoint wall history does not match the particles");
+    for (std::size_t i = 0; i < n; ++i) {
+      wall_hist_[w].s0[i] = s.wall_shear[w][3 * i];
+      wall_hist_[w].s1[i] = s.wall_shear[w][3 * i + 1];
+      wall_hist_[w].s2[i] = s.wall_shear[w][3 * i + 2];
+    }
+  }
+  cfg_.walls = s.walls;
+  step_ = s.step;
+  time_ = s.time;
+  force_rebuild_ = s.force_rebuild;
+  setup_done_ = s.setup_done;
+}
+
 void Simulation::particles_added() {
   const std::size_t n = p_.size();
   prev_index_.resize(n, -1);

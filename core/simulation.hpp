@@ -47,6 +47,22 @@ struct Contact {
   double overlap = 0;
 };
 
+// Everything beyond the particle arrays that a run needs to continue bitwise identically:
+// the neighbour list with its shear history, the rebuild reference positions, the previous
+// indices of particles inserted or removed since the last build, the walls' history and
+// positions, and the clock.
+struct DynamicState {
+  NeighborRows rows;
+  std::array<std::vector<double>, 3> reference;
+  std::vector<std::int32_t> prev_index;
+  std::vector<std::vector<double>> wall_shear;  // per wall: s0, s1, s2 interleaved per particle
+  std::vector<Wall> walls;
+  std::int64_t step = 0;
+  double time = 0.0;
+  bool force_rebuild = true;
+  bool setup_done = false;
+};
+
 class Simulation {
  public:
   Simulation(SimulationConfig config, Particles particles);
@@ -88,6 +104,10 @@ class Simulation {
   // Evaluates forces now (no history update) and records the network: for a state read
   // from a file or at the end of a run.
   void evaluate_contacts();
+
+  // Checkpoints: the state beyond the particles, and a simulation continued from it.
+  DynamicState export_state() const;
+  Simulation(SimulationConfig config, Particles particles, const DynamicState& state);
 
   // Per-wall shear history, for checkpoints (s0, s1, s2 per particle).
   struct WallHistory {
