@@ -18,6 +18,8 @@ struct Verb {
 const Verb verbs[] = {
     {"advance", forceline::apps::verb_advance,
      "advance a state (LAMMPS dump or lattice) by N steps under a JSON contact model"},
+    {"deposit", forceline::apps::verb_deposit,
+     "run one realisation of an experiment to its static state and measure it"},
     {"closure", forceline::apps::verb_closure,
      "integrate the advection-diffusion closure for the vertical stress (eq. 2.4-2.6)"},
 };

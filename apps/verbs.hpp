@@ -10,5 +10,6 @@ using Args = std::vector<std::string>;
 
 int verb_advance(const Args& args);  // advance a state (dump or lattice) by N steps
 int verb_closure(const Args& args);  // integrate the advection-diffusion closure
+int verb_deposit(const Args& args);  // one realisation of an experiment to its static state
 
 }  // namespace forceline::apps

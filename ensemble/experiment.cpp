@@ -327,8 +327,10 @@ bool RealisationRunner::check() {
       } else {
         g.finished = true;
         g.is_static = true;
-        g.message = "static: kinetic energy per mobile particle below " +
-                    std::to_string(e_.static_threshold) + " for " + std::to_string(e_.static_window) + " time units";
+        std::ostringstream m;
+        m << "static: kinetic energy per mobile particle below " << e_.static_threshold
+          << " m_p g d_p for " << e_.static_window << " time units (t = " << t << ")";
+        g.message = m.str();
         return true;
       }
     }

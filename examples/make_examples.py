@@ -26,7 +26,7 @@ def pile(name, dim, scale, method, seed=1):
         region = {"shape": "cylinder", "centre": [0, 0], "radius": Rd, "z": [Hd, Hd + Ld]}
         half = R + 2
         box = {"lo": [-half, -half, -2], "hi": [half, half, Hd + Ld + 2]}
-        count = int(3.2e5 * scale ** 3)  # a cone of 20 deg holds ~2.6e5 grains at R = 90
+        count = int(6e5 * scale ** 3)  # a cap (a 20 deg cone holds ~2.6e5 at R = 90): pouring stops on level-off
     else:
         if method == "funnel":  # thin cuboid L_d = 50, W_d = 10, area 0.2, H_d = 50
             Ld, Wd, Hd = 50 * scale, max(10 * scale, 5.0), 50 * scale
@@ -35,11 +35,11 @@ def pile(name, dim, scale, method, seed=1):
         frac = 0.2
         region = {"shape": "cuboid", "x": [-Wd / 2, Wd / 2], "z": [Hd, Hd + Ld]}
         box = {"lo": [-R - 2, -1, -2], "hi": [R + 2, 1, Hd + Ld + 2]}
-        count = int(6000 * scale ** 2)
+        count = int(20000 * scale ** 2)  # a cap: pouring stops when the pile levels off
     e = {"name": name, "geometry": "pile", "dimension": dim, "scale": scale, "seed": seed,
          **MODEL, "box": box,
-         "bumpy_base": {"top": 0.0, "x": [-R, R], "y": [-R, R] if dim == 3 else [0, 0],
-                        "disk_radius": R if dim == 3 else 0},
+         "bumpy_base": ({"top": 0.0, "x": [-R, R], "y": [-R, R], "disk_radius": R} if dim == 3
+                        else {"top": 0.0, "x": [-R, R]}),
          "deposition": {"region": region, "solid_fraction": frac, "diameter": [0.8, 1.2],
                         "count": count, "level_off": {"window": 20.0, "growth": 0.01}},
          "deletion": {"radius": R, "z_below": -1.0},
@@ -71,8 +71,6 @@ def silo(name, dim, W, H, walls, P=25.0, scale=1.0, seed=1):
          "deposition": {"region": region, "solid_fraction": frac, "diameter": [0.8, 1.2],
                         "count": count},
          "stop": {"threshold": 1e-10, "window": 1.0, "max_time": 4000.0}}
-    if dim == 2:
-        e["bumpy_base"]["y"] = [0, 0]
     if walls == "bumpy":
         zmax = Hd + Ld
         e["bumpy_side_walls"] = [{"inner": -W / 2, "side": -1, "z": [0, zmax]},

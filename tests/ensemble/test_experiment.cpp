@@ -1,0 +1,132 @@
+// Experiment files: every shipped example loads; malformed files are rejected with the file
+// and the key path; a tiny experiment runs to its static state.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+#include "ensemble/experiment.hpp"
+
+using namespace forceline;
+using nlohmann::json;
+
+namespace {
+
+json tiny_pile() {
+  // a 2-D pile of ~100 grains on a raised bumpy row of half-width 8
+  return json::parse(R"({
+    "name": "tiny", "geometry": "pile", "dimension": 2, "seed": 3,
+    "box": {"lo": [-10, -1, -2], "hi": [10, 1, 30]},
+    "bumpy_base": {"top": 0, "x": [-8, 8]},
+    "deposition": {"region": {"shape": "cuboid", "x": [-2.5, 2.5], "z": [8, 18]},
+                   "solid_fraction": 0.2, "diameter": [0.8, 1.2], "count": 100},
+    "deletion": {"radius": 8, "z_below": -1},
+    "stop": {"max_time": 200}
+  })");
+}
+
+std::string error_of(const json& j) {
+  try {
+    ensemble::read_experiment(j, "exp.json");
+  } catch (const ensemble::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("every shipped example experiment loads") {
+  int n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/examples")) {
+    const auto name = f.path().filename().string();
+    if (f.path().extension() != ".json" || name.rfind("00_", 0) == 0) continue;
+    CAPTURE(name);
+    CHECK_NOTHROW(ensemble::read_experiment(f.path().string()));
+    ++n;
+  }
+  CHECK(n >= 16);
+}
+
+TEST_CASE("malformed experiments are rejected with file and key path") {
+  struct Case {
+    const char* what;
+    std::function<void(json&)> edit;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"unknown top-level key", [](json& j) { j["seeed"] = 1; }, "exp.json: /seeed: unknown key"},
+      {"unknown nested key", [](json& j) { j["deposition"]["cont"] = 5; }, "/deposition/cont: unknown key"},
+      {"wrong type", [](json& j) { j["seed"] = "one"; }, "/seed: expected an integer, got string"},
+      {"negative seed", [](json& j) { j["seed"] = -4; }, "/seed: must be >= 0"},
+      {"dimension 4", [](json& j) { j["dimension"] = 4; }, "/dimension: must be 2 or 3"},
+      {"negative diameter", [](json& j) { j["deposition"]["diameter"] = {-0.8, 1.2}; }, "/deposition/diameter: expected [dmin, dmax]"},
+      {"inverted diameters", [](json& j) { j["deposition"]["diameter"] = {1.2, 0.8}; }, "/deposition/diameter"},
+      {"zero count", [](json& j) { j["deposition"]["count"] = 0; }, "/deposition/count: must be >= 1"},
+      {"NaN-like string fraction", [](json& j) { j["deposition"]["solid_fraction"] = "nan"; }, "/deposition/solid_fraction: expected a number"},
+      {"zero fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0; }, "/deposition/solid_fraction: must be > 0"},
+      {"impossible fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0.9; }, "/deposition/solid_fraction: random placement cannot exceed"},
+      {"region outside the box", [](json& j) { j["deposition"]["region"]["z"] = {25, 40}; }, "/deposition/region: the deposition region is not inside the box"},
+      {"empty region", [](json& j) { j["deposition"]["region"]["x"] = {2, -2}; }, "/deposition/region/x: expected [lo, hi] with hi > lo"},
+      {"unknown shape", [](json& j) { j["deposition"]["region"]["shape"] = "sphere"; }, "/deposition/region/shape: 'sphere' is not one of"},
+      {"2-D cylinder region", [](json& j) { j["deposition"]["region"] = {{"shape", "cylinder"}, {"radius", 3}, {"z", {8, 18}}}; }, "a 2-D experiment deposits from a thin cuboid"},
+      {"time step too large", [](json& j) { j["dt"] = 2e-3; }, "/dt: time step 0.002 resolves the contact time"},
+      {"negative time step", [](json& j) { j["dt"] = -1e-4; }, "/dt: must be > 0"},
+      {"negative deletion radius", [](json& j) { j["deletion"]["radius"] = -8; }, "/deletion/radius: must be > 0"},
+      {"missing deposition", [](json& j) { j.erase("deposition"); }, "/deposition: required key is missing"},
+      {"missing box", [](json& j) { j.erase("box"); }, "/box: required key is missing"},
+      {"2-D box without the plane", [](json& j) { j["box"]["lo"] = {-10, 0.5, -2}; j["box"]["hi"] = {10, 2, 30}; }, "/box: a 2-D experiment's box must contain the plane y = 0"},
+      {"overlapping walls", [](json& j) { j["walls"] = json::parse(R"([{"axis": "x", "position": 5}, {"axis": "x", "position": 5.5}])"); }, "/walls/1: overlaps wall 0"},
+      {"wall outside the box", [](json& j) { j["walls"] = json::parse(R"([{"axis": "x", "position": 50}])"); }, "/walls/0/position: plane wall outside the box"},
+      {"base below the box", [](json& j) { j["bumpy_base"]["top"] = -1.5; }, "/bumpy_base/top: the base's spheres reach below the box"},
+      {"side wall side 0", [](json& j) { j["bumpy_side_walls"] = json::parse(R"([{"inner": 8, "side": 0, "z": [0, 20]}])"); }, "/bumpy_side_walls/0/side: must be +1"},
+      {"lift of a missing wall", [](json& j) { j["stages"] = json::parse(R"([{"lift": {"wall": "tube"}}])"); }, "/stages/0/lift/wall: no cylinder wall named 'tube'"},
+      {"level-off window zero", [](json& j) { j["deposition"]["level_off"] = {{"window", 0}}; }, "/deposition/level_off/window: must be > 0"},
+      {"check interval below dt", [](json& j) { j["stop"]["check_interval"] = 1e-6; }, "/stop/check_interval: must be at least one time step"},
+      {"periodic y in 2-D", [](json& j) { j["box"]["periodic"] = {false, true, false}; }, "/box: a 2-D experiment cannot be periodic in y"},
+      {"friction negative", [](json& j) { j["contact"] = {{"mu", -1}}; }, "/contact/mu: must be >= 0"},
+  };
+  for (const auto& c : cases) {
+    json j = tiny_pile();
+    c.edit(j);
+    const std::string m = error_of(j);
+    CHECK_MESSAGE(m.find(c.expect) != std::string::npos, c.what << ": got '" << m << "'");
+  }
+  CHECK(sizeof(cases) / sizeof(cases[0]) >= 20);
+}
+
+TEST_CASE("a JSON syntax error names the file, line and column") {
+  const auto path = std::filesystem::temp_directory_path() / "forceline_bad.json";
+  {
+    std::ofstream o(path);
+    o << "{\n  \"name\": \"x\",\n  \"seed\": 1,,\n}\n";
+  }
+  try {
+    ensemble::read_experiment(path.string());
+    FAIL("no error");
+  } catch (const ensemble::ConfigError& e) {
+    const std::string m = e.what();
+    CHECK(m.find(path.string() + ":3:") != std::string::npos);
+  }
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("a tiny 2-D pile reaches the static state, deleting what falls off the rim") {
+  const auto e = ensemble::read_experiment(tiny_pile(), "tiny.json");
+  ensemble::RealisationRunner run(e, 0);
+  const auto r = run.run();
+  MESSAGE(r.message << "; retained " << r.retained << " of " << r.inserted << " at t = " << r.time);
+  CHECK(r.is_static);
+  CHECK(r.inserted == 100);
+  CHECK(r.retained + r.removed == r.inserted);
+  const auto& p = run.simulation().particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & core::kFrozen) continue;
+    CHECK(std::fabs(p.x[i]) <= 8.0);        // nothing beyond the rim survives
+    CHECK(p.release_time[i] >= 0.0);        // every grain left the region at a known time
+    CHECK(p.y[i] == 0.0);
+  }
+  // the stop fired only after a whole window below the threshold
+  CHECK(run.simulation().kinetic_energy() / static_cast<double>(r.retained) < 1e-10);
+}
