@@ -37,6 +37,7 @@ struct ContactOutput {
   double fx, fy, fz;
   double tor1, tor2, tor3;
   double ccel;            // normal force on i is del * ccel
+  double r;               // |del|
   double fs1, fs2, fs3;   // tangential force on i
 };
 
@@ -81,8 +82,9 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
     shear[1] += vtr2 * dt;
     shear[2] += vtr3 * dt;
   }
-  const double shrmag =
-      std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+  // |s| before the projection; only whether it is zero is used (sqrt(x) == 0 iff x == 0),
+  // so the square root is skipped
+  const double shrmag_sq = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
 
   // project the history onto the current tangent plane (no rescaling: gran/*/history)
   const double rsht = (shear[0] * c.delx + shear[1] * c.dely + shear[2] * c.delz) * rsqinv;
@@ -101,7 +103,7 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
   const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
   const double fn = c.mu * std::fabs(ccel * r);
   if (fs > fn) {
-    if (shrmag != 0.0) {
+    if (shrmag_sq != 0.0) {
       const double ratio = fn / fs;
       shear[0] = ratio * (shear[0] + mgt * vtr1 / p.kt) - mgt * vtr1 / p.kt;
       shear[1] = ratio * (shear[1] + mgt * vtr2 / p.kt) - mgt * vtr2 / p.kt;
@@ -122,6 +124,7 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
   out.tor2 = rinv * (c.delz * fs1 - c.delx * fs3);
   out.tor3 = rinv * (c.delx * fs2 - c.dely * fs1);
   out.ccel = ccel;
+  out.r = r;
   out.fs1 = fs1;
   out.fs2 = fs2;
   out.fs3 = fs3;

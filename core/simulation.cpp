@@ -179,11 +179,13 @@ bool Simulation::needs_rebuild() const {
 }
 
 template <ContactLaw Law, bool Record>
-void Simulation::pair_rows(std::size_t begin, std::size_t end, double* fx, double* fy,
-                           double* fz, double* tx, double* ty, double* tz, bool update_history,
-                           double& max_ov, std::int32_t& max_pair) {
+void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
+                           double* __restrict fy, double* __restrict fz, double* __restrict tx,
+                           double* __restrict ty, double* __restrict tz, bool update_history,
+                           double& max_ov_out, std::int32_t& max_pair_out) {
   NeighborRows& nb = nlist_.rows();
-  const ContactParams& cp = cfg_.contact;
+  // local copies: the force stores below cannot alias them, so they stay in registers
+  const ContactParams cp = cfg_.contact;
   const double dt = cfg_.dt;
   const Box& box = cfg_.box;
   const double L[3] = {box.length(0), box.length(1), box.length(2)};
@@ -205,77 +207,105 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* fx, doubl
   double* __restrict s0 = nb.s0.data();
   double* __restrict s1 = nb.s1.data();
   double* __restrict s2 = nb.s2.data();
+  double max_ov = max_ov_out;
+  std::int32_t max_pair = max_pair_out;
 
+  // Each row in two passes: the separations of all listed pairs (the history of pairs
+  // not touching is zeroed), then the contact law on the touching ones only, in list order
+  // (so the sums are those of a single pass). The touching test is a coin flip in a packing
+  // listed with a skin; as a branch it mispredicts about half the time.
+  constexpr std::int32_t kChunk = 64;
+  double gx[kChunk], gy[kChunk], gz[kChunk], grsq[kChunk];
+  std::int32_t touching[kChunk];
   for (std::size_t i = begin; i < end; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i];
     const double radi = rad[i], mi = mass[i];
     const bool frozen_i = flags[i] & kFrozen;
     double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    for (std::int32_t k = off[i]; k < off[i + 1]; ++k) {
-      const auto j = static_cast<std::size_t>(nj[k]);
-      ContactInput c;
-      c.delx = separation(xi, x[j], L[0], per[0]);
-      c.dely = separation(yi, y[j], L[1], per[1]);
-      c.delz = separation(zi, z[j], L[2], per[2]);
-      c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
-      const double radj = rad[j];
-      c.radsum = radi + radj;
-      double* shear_k[3] = {s0 + k, s1 + k, s2 + k};
-      if (c.rsq >= c.radsum * c.radsum) {
-        *shear_k[0] = *shear_k[1] = *shear_k[2] = 0.0;
-        continue;
+    for (std::int32_t kb = off[i], ke = off[i + 1]; kb < ke; kb += kChunk) {
+      const std::int32_t kn = std::min(ke - kb, kChunk);
+      std::int32_t m = 0;
+      for (std::int32_t q = 0; q < kn; ++q) {
+        const std::int32_t k = kb + q;
+        const auto j = static_cast<std::size_t>(nj[k]);
+        const double dx = separation(xi, x[j], L[0], per[0]);
+        const double dy = separation(yi, y[j], L[1], per[1]);
+        const double dz = separation(zi, z[j], L[2], per[2]);
+        const double rsq = dx * dx + dy * dy + dz * dz;
+        const double radsum = radi + rad[j];
+        gx[q] = dx;
+        gy[q] = dy;
+        gz[q] = dz;
+        grsq[q] = rsq;
+        const bool touch = !(rsq >= radsum * radsum);
+        touching[m] = q;
+        m += touch;
+        s0[k] = touch ? s0[k] : 0.0;
+        s1[k] = touch ? s1[k] : 0.0;
+        s2[k] = touch ? s2[k] : 0.0;
       }
-      c.hertz_a = radi;
-      c.hertz_b = radj;
-      c.hertz_den = c.radsum;
-      c.vr1 = vx[i] - vx[j];
-      c.vr2 = vy[i] - vy[j];
-      c.vr3 = vz[i] - vz[j];
-      c.ws1 = radi * wx[i] + radj * wx[j];
-      c.ws2 = radi * wy[i] + radj * wy[j];
-      c.ws3 = radi * wz[i] + radj * wz[j];
-      const double mj = mass[j];
-      c.meff = mi * mj / (mi + mj);
-      if (frozen_i) c.meff = mj;
-      if (flags[j] & kFrozen) c.meff = mi;
-      c.mu = cp.mu;
-      double sh[3] = {*shear_k[0], *shear_k[1], *shear_k[2]};
-      const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, dt);
-      *shear_k[0] = sh[0];
-      *shear_k[1] = sh[1];
-      *shear_k[2] = sh[2];
-      fxi += o.fx;
-      fyi += o.fy;
-      fzi += o.fz;
-      txi -= radi * o.tor1;
-      tyi -= radi * o.tor2;
-      tzi -= radi * o.tor3;
-      fx[j] -= o.fx;
-      fy[j] -= o.fy;
-      fz[j] -= o.fz;
-      tx[j] -= radj * o.tor1;
-      ty[j] -= radj * o.tor2;
-      tz[j] -= radj * o.tor3;
-      const double r = std::sqrt(c.rsq);
-      const double ov = c.radsum - r;
-      if (ov > max_ov) {
-        max_ov = ov;
-        max_pair = k;
-      }
-      if constexpr (Record) {
-        Contact& rec = contacts_[static_cast<std::size_t>(k)];
-        rec.i = static_cast<std::int32_t>(i);
-        rec.j = static_cast<std::int32_t>(j);
-        rec.nx = c.delx / r;
-        rec.ny = c.dely / r;
-        rec.nz = c.delz / r;
-        rec.fnx = c.delx * o.ccel;
-        rec.fny = c.dely * o.ccel;
-        rec.fnz = c.delz * o.ccel;
-        rec.ftx = o.fs1;
-        rec.fty = o.fs2;
-        rec.ftz = o.fs3;
-        rec.overlap = ov;
+      for (std::int32_t u = 0; u < m; ++u) {
+        const std::int32_t q = touching[u];
+        const std::int32_t k = kb + q;
+        const auto j = static_cast<std::size_t>(nj[k]);
+        ContactInput c;
+        c.delx = gx[q];
+        c.dely = gy[q];
+        c.delz = gz[q];
+        c.rsq = grsq[q];
+        const double radj = rad[j];
+        c.radsum = radi + radj;
+        c.hertz_a = radi;
+        c.hertz_b = radj;
+        c.hertz_den = c.radsum;
+        c.vr1 = vx[i] - vx[j];
+        c.vr2 = vy[i] - vy[j];
+        c.vr3 = vz[i] - vz[j];
+        c.ws1 = radi * wx[i] + radj * wx[j];
+        c.ws2 = radi * wy[i] + radj * wy[j];
+        c.ws3 = radi * wz[i] + radj * wz[j];
+        const double mj = mass[j];
+        c.meff = mi * mj / (mi + mj);
+        if (frozen_i) c.meff = mj;
+        if (flags[j] & kFrozen) c.meff = mi;
+        c.mu = cp.mu;
+        double sh[3] = {s0[k], s1[k], s2[k]};
+        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, dt);
+        s0[k] = sh[0];
+        s1[k] = sh[1];
+        s2[k] = sh[2];
+        fxi += o.fx;
+        fyi += o.fy;
+        fzi += o.fz;
+        txi -= radi * o.tor1;
+        tyi -= radi * o.tor2;
+        tzi -= radi * o.tor3;
+        fx[j] -= o.fx;
+        fy[j] -= o.fy;
+        fz[j] -= o.fz;
+        tx[j] -= radj * o.tor1;
+        ty[j] -= radj * o.tor2;
+        tz[j] -= radj * o.tor3;
+        const double ov = c.radsum - o.r;
+        if (ov > max_ov) {
+          max_ov = ov;
+          max_pair = k;
+        }
+        if constexpr (Record) {
+          Contact& rec = contacts_[static_cast<std::size_t>(k)];
+          rec.i = static_cast<std::int32_t>(i);
+          rec.j = static_cast<std::int32_t>(j);
+          rec.nx = c.delx / o.r;
+          rec.ny = c.dely / o.r;
+          rec.nz = c.delz / o.r;
+          rec.fnx = c.delx * o.ccel;
+          rec.fny = c.dely * o.ccel;
+          rec.fnz = c.delz * o.ccel;
+          rec.ftx = o.fs1;
+          rec.fty = o.fs2;
+          rec.ftz = o.fs3;
+          rec.overlap = ov;
+        }
       }
     }
     fx[i] += fxi;
@@ -285,6 +315,8 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* fx, doubl
     ty[i] += tyi;
     tz[i] += tzi;
   }
+  max_ov_out = max_ov;
+  max_pair_out = max_pair;
 }
 
 template <ContactLaw Law, bool Record>
@@ -300,8 +332,11 @@ void Simulation::pair_forces(bool update_history) {
                            max_overlap_pair_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
-    std::vector<double> tmax(static_cast<std::size_t>(T), 0.0);
-    std::vector<std::int32_t> tpair(static_cast<std::size_t>(T), -1);
+    // per-thread overlap maxima in member buffers: no allocation in the step loop
+    thread_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
+    thread_max_pair_.assign(static_cast<std::size_t>(T), -1);
+    double* tmax = thread_max_ov_.data();
+    std::int32_t* tpair = thread_max_pair_.data();
     const auto part = nlist_.row_partition();
 #pragma omp parallel num_threads(T)
     {
@@ -355,7 +390,8 @@ void Simulation::wall_forces(bool update_history) {
     const double vwall[3] = {wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
                              wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
                              wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
-    std::vector<std::array<double, 3>> partial(static_cast<std::size_t>(T), {0, 0, 0});
+    auto& partial = wall_partial_;  // member buffer: no allocation in the step loop
+    partial.assign(static_cast<std::size_t>(T), {0, 0, 0});
     std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
     parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
       auto& acc = partial[static_cast<std::size_t>(t)];

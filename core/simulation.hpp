@@ -125,9 +125,10 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
   template <ContactLaw Law, bool Record>
-  void pair_rows(std::size_t begin, std::size_t end, double* fx, double* fy, double* fz,
-                 double* tx, double* ty, double* tz, bool update_history, double& max_ov,
-                 std::int32_t& max_pair);
+  void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
+                 double* __restrict fy, double* __restrict fz, double* __restrict tx,
+                 double* __restrict ty, double* __restrict tz, bool update_history,
+                 double& max_ov, std::int32_t& max_pair);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
@@ -146,6 +147,9 @@ class Simulation {
   std::vector<std::int32_t> order_scratch_;
   std::vector<unsigned char> scratch_;
   std::vector<std::vector<double>> thread_buf_;  // per-thread force/torque (6 x n), t >= 1
+  std::vector<double> thread_max_ov_;                 // per-thread largest overlap
+  std::vector<std::int32_t> thread_max_pair_;         // and its pair
+  std::vector<std::array<double, 3>> wall_partial_;   // per-thread wall force sums
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;
