@@ -9,6 +9,7 @@ namespace forceline::apps {
 using Args = std::vector<std::string>;
 
 int verb_advance(const Args& args);  // advance a state (dump or lattice) by N steps
+int verb_run(const Args& args);      // an ensemble with checkpoints, resumable
 int verb_closure(const Args& args);  // integrate the advection-diffusion closure
 int verb_deposit(const Args& args);  // one realisation of an experiment to its static state
 

@@ -7,3 +7,6 @@ add_library(forceline::ensemble ALIAS forceline_ensemble)
 target_include_directories(forceline_ensemble PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(forceline_ensemble PUBLIC forceline::core nlohmann_json::nlohmann_json
                       PRIVATE hdf5::hdf5)
+# the code version stored in every state and checkpoint
+target_compile_definitions(forceline_ensemble PRIVATE FORCELINE_VERSION="${PROJECT_VERSION}"
+                                                      FORCELINE_GIT_REV="${FORCELINE_GIT_REV}")

@@ -216,6 +216,25 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
       e.lifts.push_back(lift);
     }
   }
+  if (r.has("snapshots")) {
+    JsonReader s = r.object("snapshots");
+    if (s.has("every") == s.has("times")) s.fail("give either 'every' or 'times'");
+    if (s.has("every")) {
+      e.snapshot_every = s.positive("every");
+    } else {
+      s.mark_read("times");
+      const auto& t = s.json().at("times");
+      if (!t.is_array() || t.empty()) s.fail("times", "expected a non-empty array of times");
+      for (const auto& v : t) {
+        if (!v.is_number()) s.fail("times", "expected numbers");
+        const double x = v.get<double>();
+        if (!(x >= 0) || (!e.snapshot_times.empty() && !(x > e.snapshot_times.back())))
+          s.fail("times", "times must be >= 0 and increasing");
+        e.snapshot_times.push_back(x);
+      }
+    }
+    s.finish();
+  }
   const auto axis = r.numbers("axis", 2, {0, 0});
   e.axis_x = axis[0];
   e.axis_y = axis[1];

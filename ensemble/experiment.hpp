@@ -53,6 +53,10 @@ struct Experiment {
   std::vector<LiftStage> lifts;
   // analysis axis / centre (piles and cylindrical silos: the z axis through (cx, cy))
   double axis_x = 0, axis_y = 0;
+  // snapshots during the run (optional "snapshots": {"every": dt} or {"times": [t, ...]}),
+  // taken at the first check point at or after each time; used by `forceline run`
+  double snapshot_every = 0;
+  std::vector<double> snapshot_times;
 };
 
 Experiment read_experiment(const std::string& path);

@@ -1,0 +1,149 @@
+// forceline run EXPERIMENT.json --out DIR: an ensemble of realisations, resumable after a
+// kill. Thin: parses the options, installs the SIGINT/SIGTERM handler, calls ensemble/.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "apps/verbs.hpp"
+#include "ensemble/ensemble_runner.hpp"
+
+namespace forceline::apps {
+
+namespace {
+
+const char* kHelp = R"(usage: forceline run EXPERIMENT.json --out DIR [options]
+       forceline run --resume --out DIR [options]
+
+Runs N realisations of an experiment to their static states, scheduled over OpenMP threads,
+and keeps each one in DIR/realisation_KKKKK/ (checkpoint.h5 while running; state.h5 and
+state.xdmf when done; snapshot_SSSS.h5 at the experiment's "snapshots" times). Rerunning
+the same command (or --resume) skips finished realisations and continues the others
+bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
+
+  --realisations N             ensemble size (default 1, or what DIR holds)
+  --threads T                  total threads (default OMP_NUM_THREADS or all cores)
+  --threads-per-realisation P  threads inside one realisation (default: the experiment's
+                               "threads", 1); results are bitwise reproducible for fixed P
+  --resume                     DIR must hold an ensemble; EXPERIMENT.json may be left out
+  --checkpoint-every SIMTIME   checkpoint every SIMTIME of simulated time (default off)
+  --checkpoint-wall SECONDS    checkpoint every SECONDS of wall time (default 600; 0 off)
+  --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N)
+  --restart-corrupt            a realisation whose checkpoint is unreadable starts again
+                               from scratch (the bad file is kept as checkpoint.h5.corrupt)
+  --log                        log lines instead of the live display even on a terminal
+
+Ctrl-C or SIGTERM writes a checkpoint of every running realisation and exits (a second one
+kills at once). Exit status: 0 all static; 3 some reached the time limit (stored as not
+static); 1 some failed (named on stderr); 130/143 interrupted.
+)";
+
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+
+}  // namespace
+
+int verb_run(const Args& args) {
+  ensemble::EnsembleOptions o;
+  auto number = [](const std::string& opt, const std::string& v) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != v.size()) throw std::invalid_argument(opt + ": expected a number, got '" + v + "'");
+    return x;
+  };
+  auto integer = [&](const std::string& opt, const std::string& v) {
+    const double x = number(opt, v);
+    if (x != static_cast<double>(static_cast<long long>(x)))
+      throw std::invalid_argument(opt + ": expected an integer, got '" + v + "'");
+    return static_cast<long long>(x);
+  };
+  for (std::size_t a = 0; a < args.size(); ++a) {
+    const std::string& opt = args[a];
+    auto value = [&]() -> const std::string& {
+      if (a + 1 >= args.size()) throw std::invalid_argument("option " + opt + " needs a value");
+      return args[++a];
+    };
+    if (opt == "--help" || opt == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (opt == "--out") {
+      o.out = value();
+    } else if (opt == "--realisations") {
+      o.realisations = integer(opt, value());
+      if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
+    } else if (opt == "--threads") {
+      o.threads = static_cast<int>(integer(opt, value()));
+      if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
+    } else if (opt == "--threads-per-realisation") {
+      o.threads_per_realisation = static_cast<int>(integer(opt, value()));
+      if (o.threads_per_realisation < 1)
+        throw std::invalid_argument("--threads-per-realisation must be >= 1");
+    } else if (opt == "--resume") {
+      o.resume = true;
+    } else if (opt == "--restart-corrupt") {
+      o.restart_corrupt = true;
+    } else if (opt == "--log") {
+      o.progress_mode = 0;
+    } else if (opt == "--checkpoint-every") {
+      o.checkpoint_every = number(opt, value());
+      if (!(o.checkpoint_every >= 0))
+        throw std::invalid_argument("--checkpoint-every must be >= 0");
+    } else if (opt == "--checkpoint-wall") {
+      o.checkpoint_wall = number(opt, value());
+      if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
+    } else if (opt == "--shard") {
+      const std::string v = value();
+      const auto slash = v.find('/');
+      if (slash == std::string::npos)
+        throw std::invalid_argument("--shard: expected K/N, got '" + v + "'");
+      o.shard = static_cast<int>(integer(opt, v.substr(0, slash)));
+      o.shards = static_cast<int>(integer(opt, v.substr(slash + 1)));
+    } else if (!opt.empty() && opt[0] == '-') {
+      throw std::invalid_argument("unknown option '" + opt + "' (see forceline run --help)");
+    } else if (o.experiment.empty()) {
+      o.experiment = opt;
+    } else {
+      throw std::invalid_argument("more than one EXPERIMENT.json given ('" + opt + "')");
+    }
+  }
+  if (o.experiment.empty() && !o.resume)
+    throw std::invalid_argument("missing EXPERIMENT.json (see forceline run --help)");
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;  // a second signal terminates at once
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  o.stop = &g_stop;
+
+  const auto rep = ensemble::run_ensemble(o);
+  std::printf("%s: %d static, %d not static, %d done earlier, %d failed, %d interrupted\n",
+              o.out.c_str(), rep.done, rep.not_static, rep.skipped, rep.failed, rep.interrupted);
+  for (const auto& oc : rep.outcomes)
+    if (oc.status == ensemble::RealisationOutcome::Status::failed)
+      std::fprintf(stderr, "forceline run: realisation %lld failed: %s\n",
+                   static_cast<long long>(oc.index), oc.message.c_str());
+  std::printf("summary: %s\n", rep.summary_path.c_str());
+  if (rep.interrupted > 0 || g_signal != 0) {
+    std::fprintf(
+        stderr,
+        "forceline run: interrupted; checkpoints written, rerun the same command to continue\n");
+    return 128 + (g_signal ? static_cast<int>(g_signal) : SIGINT);
+  }
+  if (rep.failed > 0) return 1;
+  return rep.not_static > 0 ? 3 : 0;
+}
+
+}  // namespace forceline::apps

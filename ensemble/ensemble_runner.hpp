@@ -1,0 +1,61 @@
+#pragma once
+// An ensemble: N independent realisations of one experiment, scheduled over OpenMP threads,
+// each kept safe on disk in DIR/realisation_KKKKK/ (checkpoint.h5 while it runs, state.h5 +
+// state.xdmf when it is done, snapshot_SSSS.h5 during deposition). Rerunning the same
+// command resumes: finished realisations are skipped, unfinished ones continue bitwise from
+// their checkpoint. Results depend only on the experiment, the realisation index and the
+// threads per realisation: not on the checkpoint interval, the number of realisations run at
+// once, interruptions, or the shard. Layout and rules in docs/FORMATS.md.
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "ensemble/experiment.hpp"
+
+namespace forceline::ensemble {
+
+struct EnsembleOptions {
+  std::string experiment;           // EXPERIMENT.json; empty with resume: DIR/experiment.json
+  std::string out;                  // DIR
+  std::int64_t realisations = -1;   // N; -1: 1, or as many as DIR already holds on resume
+  int threads = 0;                  // total OpenMP threads; 0: omp_get_max_threads()
+  int threads_per_realisation = 0;  // 0: the experiment's "threads" (default 1)
+  bool resume = false;              // demand an existing ensemble in DIR
+  bool restart_corrupt = false;     // a corrupt checkpoint: set it aside, start from scratch
+  double checkpoint_every = 0;      // simulated time between checkpoints; 0: off
+  double checkpoint_wall = 600;     // wall seconds between checkpoints; 0: off
+  int shard = 1, shards = 1;        // run realisations k with k % shards == shard - 1
+  // Progress: one line per running realisation, redrawn (terminal) or log lines.
+  std::FILE* progress = stderr;
+  int progress_mode = -1;                   // -1: isatty(progress); 0: log lines; 1: terminal
+  double log_interval = 30;                 // seconds between log lines of a running realisation
+  const std::atomic<bool>* stop = nullptr;  // set (SIGINT/SIGTERM): checkpoint and return
+};
+
+struct RealisationOutcome {
+  std::int64_t index = 0;
+  enum class Status { done, skipped, failed, interrupted, not_static } status = Status::done;
+  std::string message;
+};
+
+struct EnsembleReport {
+  std::vector<RealisationOutcome> outcomes;  // the shard's realisations, in index order
+  std::string summary_path;
+  int done = 0, skipped = 0, failed = 0, interrupted = 0, not_static = 0;
+  bool ok() const { return failed == 0 && interrupted == 0; }
+};
+
+// Realisations of shard K of N (1-based K), in index order: k = K-1, K-1+N, ...
+std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shards);
+
+// DIR/realisation_00007
+std::string realisation_dir(const std::string& out, std::int64_t k);
+
+// Runs (or resumes) the ensemble; errors of one realisation are reported in its outcome
+// and the others go on. Throws only for problems with the ensemble itself (unreadable
+// experiment, DIR holding a different experiment, bad options).
+EnsembleReport run_ensemble(const EnsembleOptions& options);
+
+}  // namespace forceline::ensemble

@@ -1,0 +1,511 @@
+#include "ensemble/hdf5_file.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <mutex>
+#include <type_traits>
+
+namespace forceline::ensemble::h5 {
+
+static_assert(std::is_same_v<hid_t, std::int64_t>, "HDF5 >= 1.10 with 64-bit hid_t expected");
+
+namespace {
+
+// Chunks of about 256 KiB: large enough for fast I/O, small enough that a flipped byte is
+// pinned to a small part of a dataset.
+constexpr std::size_t kChunkBytes = 256 * 1024;
+
+// HDF5 prints its error stack by default; forceline reports errors itself. The setting is
+// per thread in a thread-safe build.
+void quiet() {
+  thread_local bool done = false;
+  if (!done) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    done = true;
+  }
+}
+
+herr_t collect(unsigned, const H5E_error2_t* e, void* data) {
+  auto* v = static_cast<std::vector<std::string>*>(data);
+  if (e->desc && *e->desc) {
+    std::string d = e->desc;
+    if (std::find(v->begin(), v->end(), d) == v->end()) v->push_back(std::move(d));
+  }
+  return 0;
+}
+
+// The innermost messages of HDF5's error stack ("truncated file", "Fletcher32 checksum
+// failure", ...), the most specific last.
+std::string hdf5_reason() {
+  std::vector<std::string> msgs;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect, &msgs);
+  H5Eclear2(H5E_DEFAULT);
+  if (msgs.empty()) return "";
+  const std::size_t keep = std::min<std::size_t>(msgs.size(), 3);
+  std::string s = " (HDF5: ";
+  for (std::size_t k = 0; k < keep; ++k) s += (k ? "; " : "") + msgs[k];
+  return s + ")";
+}
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw Error(where + ": " + what + hdf5_reason());
+}
+
+std::string join(const std::string& path, const std::string& name) {
+  return path == "/" ? "/" + name : path + "/" + name;
+}
+
+std::recursive_mutex& mutex() {
+  static std::recursive_mutex m;
+  return m;
+}
+
+template <class T>
+struct TypeOf;
+template <>
+struct TypeOf<double> {
+  static hid_t mem() { return H5T_NATIVE_DOUBLE; }
+  static hid_t file() { return H5T_IEEE_F64LE; }
+  static constexpr H5T_class_t cls = H5T_FLOAT;
+  static constexpr bool is_signed = true;
+  static constexpr const char* name = "float64";
+};
+template <>
+struct TypeOf<std::int64_t> {
+  static hid_t mem() { return H5T_NATIVE_INT64; }
+  static hid_t file() { return H5T_STD_I64LE; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+  static constexpr bool is_signed = true;
+  static constexpr const char* name = "int64";
+};
+template <>
+struct TypeOf<std::int32_t> {
+  static hid_t mem() { return H5T_NATIVE_INT32; }
+  static hid_t file() { return H5T_STD_I32LE; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+  static constexpr bool is_signed = true;
+  static constexpr const char* name = "int32";
+};
+template <>
+struct TypeOf<std::uint32_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT32; }
+  static hid_t file() { return H5T_STD_U32LE; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+  static constexpr bool is_signed = false;
+  static constexpr const char* name = "uint32";
+};
+template <>
+struct TypeOf<std::uint8_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT8; }
+  static hid_t file() { return H5T_STD_U8LE; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+  static constexpr bool is_signed = false;
+  static constexpr const char* name = "uint8";
+};
+
+template <>
+struct TypeOf<std::uint64_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT64; }
+  static hid_t file() { return H5T_STD_U64LE; }
+};
+
+template <class T>
+void write_dataset(hid_t loc, const std::string& where, const std::string& name,
+                   const std::vector<T>& v, std::size_t cols) {
+  quiet();
+  if (cols == 0 || v.size() % cols != 0)
+    throw Error(where + ": " + std::to_string(v.size()) + " values do not fill rows of " +
+                std::to_string(cols));
+  const hsize_t rows = v.size() / cols;
+  const int rank = cols > 1 ? 2 : 1;
+  const hsize_t dims[2] = {rows, cols};
+  Handle space(H5Screate_simple(rank, dims, nullptr));
+  if (!space.valid()) fail(where, "cannot create a dataspace");
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  if (rows > 0) {
+    // chunked with Fletcher32: a flipped payload byte fails the read
+    const hsize_t per_row = cols * sizeof(T);
+    const hsize_t chunk_rows = std::max<hsize_t>(1, std::min<hsize_t>(rows, kChunkBytes / per_row));
+    const hsize_t chunk[2] = {chunk_rows, cols};
+    if (H5Pset_chunk(dcpl.get(), rank, chunk) < 0 || H5Pset_fletcher32(dcpl.get()) < 0)
+      fail(where, "cannot set chunking and the Fletcher32 filter");
+  }
+  Handle set(H5Dcreate2(loc, name.c_str(), TypeOf<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(),
+                        H5P_DEFAULT));
+  if (!set.valid()) fail(where, "cannot create the dataset");
+  if (rows > 0 &&
+      H5Dwrite(set.get(), TypeOf<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    fail(where, "cannot write the dataset");
+}
+
+Handle open_dataset(hid_t loc, const std::string& where, const std::string& name) {
+  quiet();
+  const htri_t e = H5Lexists(loc, name.c_str(), H5P_DEFAULT);
+  if (e < 0) fail(where, "cannot look the dataset up (damaged group metadata)");
+  if (e == 0) throw Error(where + ": missing dataset");
+  Handle set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
+  if (!set.valid()) fail(where, "cannot open the dataset (not a dataset, or a corrupt header)");
+  return set;
+}
+
+Shape shape_of(hid_t set, const std::string& where) {
+  Handle space(H5Dget_space(set));
+  if (!space.valid()) fail(where, "cannot read the dataspace");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2)
+    throw Error(where + ": expected a 1-D or 2-D dataset, found rank " + std::to_string(rank));
+  hsize_t dims[2] = {0, 1};
+  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0)
+    fail(where, "cannot read the dimensions");
+  Shape s;
+  s.rank = rank;
+  s.rows = dims[0];
+  s.cols = rank == 2 ? dims[1] : 1;
+  return s;
+}
+
+template <class T>
+std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::string& name,
+                            std::size_t cols) {
+  Handle set = open_dataset(loc, where, name);
+  Handle type(H5Dget_type(set.get()));
+  if (!type.valid()) fail(where, "cannot read the element type");
+  const H5T_class_t cls = H5Tget_class(type.get());
+  const bool sign_ok =
+      cls != H5T_INTEGER || (H5Tget_sign(type.get()) == H5T_SGN_2) == TypeOf<T>::is_signed;
+  if (cls != TypeOf<T>::cls || H5Tget_size(type.get()) != sizeof(T) || !sign_ok)
+    throw Error(where + ": expected " + TypeOf<T>::name + " elements");
+  const Shape s = shape_of(set.get(), where);
+  if (cols == 1 && s.rank != 1)
+    throw Error(where + ": expected a 1-D dataset, found " + std::to_string(s.rows) + " x " +
+                std::to_string(s.cols));
+  if (cols > 1 && (s.rank != 2 || s.cols != cols))
+    throw Error(where + ": expected " + std::to_string(cols) + " columns, found shape " +
+                std::to_string(s.rows) + " x " + std::to_string(s.cols));
+  // guard against absurd sizes from a damaged header before allocating
+  const hsize_t storage = H5Dget_storage_size(set.get());
+  const double bytes = static_cast<double>(s.rows) * static_cast<double>(s.cols) * sizeof(T);
+  if (bytes > 64.0 * 1024 * 1024 * 1024)
+    throw Error(where + ": implausible size " + std::to_string(s.rows) + " x " +
+                std::to_string(s.cols));
+  std::vector<T> v(s.rows * s.cols);
+  if (!v.empty()) {
+    if (storage == 0) throw Error(where + ": the dataset has no stored data");
+    if (H5Dread(set.get(), TypeOf<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+      fail(where, "cannot read the data (checksum mismatch or damaged file)");
+  }
+  return v;
+}
+
+Handle open_attribute(hid_t obj, const std::string& where, const std::string& name) {
+  quiet();
+  const htri_t e = H5Aexists(obj, name.c_str());
+  if (e < 0) fail(where, "cannot read attribute '" + name + "' (damaged object header)");
+  if (e == 0) throw Error(where + ": missing attribute '" + name + "'");
+  Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT));
+  if (!a.valid()) fail(where, "cannot open attribute '" + name + "'");
+  return a;
+}
+
+void replace_attribute(hid_t obj, const std::string& name) {
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  H5Eclear2(H5E_DEFAULT);
+}
+
+template <class T>
+void write_scalar_attribute(hid_t obj, const std::string& where, const std::string& name, T value) {
+  quiet();
+  replace_attribute(obj, name);
+  Handle space(H5Screate(H5S_SCALAR));
+  Handle a(H5Acreate2(obj, name.c_str(), TypeOf<T>::file(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  if (!a.valid() || H5Awrite(a.get(), TypeOf<T>::mem(), &value) < 0)
+    fail(where, "cannot write attribute '" + name + "'");
+}
+
+// A scalar numeric attribute: class and size checked, read as T.
+template <class T>
+T read_scalar_attribute(hid_t obj, const std::string& where, const std::string& name,
+                        H5T_class_t want) {
+  Handle a = open_attribute(obj, where, name);
+  Handle type(H5Aget_type(a.get()));
+  Handle space(H5Aget_space(a.get()));
+  if (H5Tget_class(type.get()) != want || H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw Error(where + ": attribute '" + name + "' is not a scalar " +
+                (want == H5T_FLOAT ? "number" : "integer"));
+  T v{};
+  if (H5Aread(a.get(), TypeOf<T>::mem(), &v) < 0)
+    fail(where, "cannot read attribute '" + name + "'");
+  return v;
+}
+
+}  // namespace
+
+// ---- Handle ------------------------------------------------------------------------------
+
+Handle& Handle::operator=(Handle&& o) noexcept {
+  if (this != &o) {
+    reset();
+    id_ = o.id_;
+    o.id_ = -1;
+  }
+  return *this;
+}
+
+Handle::~Handle() {
+  reset();
+}
+
+void Handle::reset() {
+  if (id_ >= 0) {
+    quiet();
+    // H5Oclose closes groups, datasets and named types; the others by their own call
+    switch (H5Iget_type(id_)) {
+      case H5I_FILE:
+        H5Fclose(id_);
+        break;
+      case H5I_GROUP:
+        H5Gclose(id_);
+        break;
+      case H5I_DATASET:
+        H5Dclose(id_);
+        break;
+      case H5I_DATASPACE:
+        H5Sclose(id_);
+        break;
+      case H5I_DATATYPE:
+        H5Tclose(id_);
+        break;
+      case H5I_GENPROP_LST:
+        H5Pclose(id_);
+        break;
+      case H5I_ATTR:
+        H5Aclose(id_);
+        break;
+      default:
+        break;
+    }
+    H5Eclear2(H5E_DEFAULT);
+  }
+  id_ = -1;
+}
+
+Lock::Lock() {
+  mutex().lock();
+}
+Lock::~Lock() {
+  mutex().unlock();
+}
+
+// ---- Group -------------------------------------------------------------------------------
+
+std::string Group::where(const std::string& name) const {
+  return file_ + ": " + (name.empty() ? path_ : join(path_, name));
+}
+
+Group Group::create_group(const std::string& name) {
+  quiet();
+  Handle g(H5Gcreate2(h_.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (!g.valid()) fail(where(name), "cannot create the group");
+  return Group(std::move(g), file_, join(path_, name));
+}
+
+Group Group::group(const std::string& name) const {
+  quiet();
+  const htri_t e = H5Lexists(h_.get(), name.c_str(), H5P_DEFAULT);
+  if (e < 0) fail(where(name), "cannot look the group up (damaged group metadata)");
+  if (e == 0) throw Error(where(name) + ": missing group");
+  Handle g(H5Gopen2(h_.get(), name.c_str(), H5P_DEFAULT));
+  if (!g.valid()) fail(where(name), "cannot open the group (not a group, or a corrupt header)");
+  return Group(std::move(g), file_, join(path_, name));
+}
+
+bool Group::has(const std::string& name) const {
+  quiet();
+  const htri_t e = H5Lexists(h_.get(), name.c_str(), H5P_DEFAULT);
+  if (e < 0) fail(where(name), "cannot look the object up (damaged group metadata)");
+  return e > 0;
+}
+
+void Group::remove(const std::string& name) {
+  quiet();
+  if (H5Ldelete(h_.get(), name.c_str(), H5P_DEFAULT) < 0) fail(where(name), "cannot remove");
+}
+
+void Group::write(const std::string& n, const std::vector<double>& v, std::size_t c) {
+  write_dataset(h_.get(), where(n), n, v, c);
+}
+void Group::write(const std::string& n, const std::vector<std::int64_t>& v, std::size_t c) {
+  write_dataset(h_.get(), where(n), n, v, c);
+}
+void Group::write(const std::string& n, const std::vector<std::int32_t>& v, std::size_t c) {
+  write_dataset(h_.get(), where(n), n, v, c);
+}
+void Group::write(const std::string& n, const std::vector<std::uint32_t>& v, std::size_t c) {
+  write_dataset(h_.get(), where(n), n, v, c);
+}
+void Group::write(const std::string& n, const std::vector<std::uint8_t>& v, std::size_t c) {
+  write_dataset(h_.get(), where(n), n, v, c);
+}
+
+template <class T>
+std::vector<T> Group::read(const std::string& name, std::size_t cols) const {
+  return read_dataset<T>(h_.get(), where(name), name, cols);
+}
+template std::vector<double> Group::read<double>(const std::string&, std::size_t) const;
+template std::vector<std::int64_t> Group::read<std::int64_t>(const std::string&, std::size_t) const;
+template std::vector<std::int32_t> Group::read<std::int32_t>(const std::string&, std::size_t) const;
+template std::vector<std::uint32_t> Group::read<std::uint32_t>(const std::string&,
+                                                               std::size_t) const;
+template std::vector<std::uint8_t> Group::read<std::uint8_t>(const std::string&, std::size_t) const;
+
+Shape Group::shape(const std::string& name) const {
+  Handle set = open_dataset(h_.get(), where(name), name);
+  return shape_of(set.get(), where(name));
+}
+
+std::vector<std::pair<std::uint64_t, std::uint64_t>> Group::storage(const std::string& name) const {
+  Handle set = open_dataset(h_.get(), where(name), name);
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> out;
+  Handle dcpl(H5Dget_create_plist(set.get()));
+  if (H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    Handle space(H5Dget_space(set.get()));
+    hsize_t n = 0;
+    if (H5Dget_num_chunks(set.get(), space.get(), &n) < 0) fail(where(name), "cannot list chunks");
+    for (hsize_t k = 0; k < n; ++k) {
+      hsize_t offset[2] = {0, 0};
+      unsigned mask = 0;
+      haddr_t addr = 0;
+      hsize_t size = 0;
+      if (H5Dget_chunk_info(set.get(), space.get(), k, offset, &mask, &addr, &size) < 0)
+        fail(where(name), "cannot locate chunk " + std::to_string(k));
+      out.emplace_back(addr, size);
+    }
+  } else {
+    const haddr_t addr = H5Dget_offset(set.get());
+    if (addr != HADDR_UNDEF) out.emplace_back(addr, H5Dget_storage_size(set.get()));
+    H5Eclear2(H5E_DEFAULT);
+  }
+  return out;
+}
+
+void Group::set_attribute(const std::string& name, const std::string& value) {
+  quiet();
+  replace_attribute(h_.get(), name);
+  // fixed-length UTF-8, stored in the object header and so covered by its checksum (a
+  // variable-length string would live in the global heap, which has none); h5py returns
+  // it as bytes
+  Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type.get(), std::max<std::size_t>(1, value.size()));
+  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR));
+  Handle a(H5Acreate2(h_.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  std::string buf = value;
+  if (buf.empty()) buf.push_back('\0');
+  if (!a.valid() || H5Awrite(a.get(), type.get(), buf.data()) < 0)
+    fail(where(""), "cannot write attribute '" + name + "'");
+}
+
+void Group::set_attribute(const std::string& name, double value) {
+  write_scalar_attribute(h_.get(), where(""), name, value);
+}
+void Group::set_attribute(const std::string& name, std::int64_t value) {
+  write_scalar_attribute(h_.get(), where(""), name, value);
+}
+void Group::set_attribute(const std::string& name, std::uint64_t value) {
+  write_scalar_attribute(h_.get(), where(""), name, value);
+}
+
+bool Group::has_attribute(const std::string& name) const {
+  quiet();
+  const htri_t e = H5Aexists(h_.get(), name.c_str());
+  if (e < 0) fail(where(""), "cannot read attribute '" + name + "' (damaged object header)");
+  return e > 0;
+}
+
+std::string Group::string_attribute(const std::string& name) const {
+  Handle a = open_attribute(h_.get(), where(""), name);
+  Handle type(H5Aget_type(a.get()));
+  Handle space(H5Aget_space(a.get()));
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw Error(where("") + ": attribute '" + name + "' is not a string");
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1));
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    char* p = nullptr;
+    if (H5Aread(a.get(), mem.get(), &p) < 0 || !p)
+      fail(where(""), "cannot read attribute '" + name + "'");
+    std::string s(p);
+    H5free_memory(p);
+    return s;
+  }
+  const std::size_t n = H5Tget_size(type.get());
+  std::string s(n, '\0');
+  if (H5Aread(a.get(), type.get(), s.data()) < 0)
+    fail(where(""), "cannot read attribute '" + name + "'");
+  s.resize(std::min(n, s.find('\0')));
+  return s;
+}
+
+double Group::number_attribute(const std::string& name) const {
+  return read_scalar_attribute<double>(h_.get(), where(""), name, H5T_FLOAT);
+}
+std::int64_t Group::integer_attribute(const std::string& name) const {
+  return read_scalar_attribute<std::int64_t>(h_.get(), where(""), name, H5T_INTEGER);
+}
+std::uint64_t Group::unsigned_attribute(const std::string& name) const {
+  return read_scalar_attribute<std::uint64_t>(h_.get(), where(""), name, H5T_INTEGER);
+}
+
+// ---- File --------------------------------------------------------------------------------
+
+File::File(Handle h, std::string path)
+    : file_(std::move(h)), path_(std::move(path)), root_([&] {
+        Handle g(H5Gopen2(file_.get(), "/", H5P_DEFAULT));
+        if (!g.valid()) fail(path_, "cannot open the root group");
+        return Group(std::move(g), path_, "/");
+      }()) {}
+
+File File::create(const std::string& path) {
+  quiet();
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  // 1.8+ object headers and superblock carry checksums of their own, so damaged metadata
+  // (attributes included) is detected as well as damaged payloads
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
+  Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
+  if (!f.valid()) fail(path, "cannot create the file");
+  return File(std::move(f), path);
+}
+
+File File::open(const std::string& path, bool writable) {
+  quiet();
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    const std::string why = hdf5_reason();
+    FILE* probe = std::fopen(path.c_str(), "rb");
+    if (!probe) throw Error(path + ": cannot open the file (missing or unreadable)");
+    std::fclose(probe);
+    throw Error(path + ": not a readable HDF5 file (truncated, damaged or of another format)" +
+                why);
+  }
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
+  Handle f(H5Fopen(path.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get()));
+  if (!f.valid()) fail(path, "cannot open the HDF5 file (truncated or damaged)");
+  return File(std::move(f), path);
+}
+
+void File::close() {
+  if (!file_.valid()) return;
+  quiet();
+  root_ = Group(Handle(), path_, "/");
+  if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) fail(path_, "cannot flush the file");
+  Handle h = std::move(file_);
+  if (H5Fclose(h.release()) < 0) fail(path_, "cannot close the file");
+}
+
+File::~File() = default;
+
+}  // namespace forceline::ensemble::h5

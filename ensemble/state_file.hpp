@@ -1,0 +1,102 @@
+#pragma once
+// A realisation on disk (schema in docs/FORMATS.md): static states and deposition snapshots
+// (particles, the full contact network, wall loads, provenance) with an XDMF sidecar for
+// ParaView, and checkpoints (everything needed to continue the run bitwise). Files are
+// written atomically (temporary file in the same folder, close, fsync, rename) and read with
+// validation: format and schema version, required datasets with consistent sizes, Fletcher32
+// checksums; a truncated, corrupt or foreign file throws h5::Error naming the file and what
+// is wrong.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/deposition.hpp"
+#include "core/simulation.hpp"
+#include "ensemble/experiment.hpp"
+#include "ensemble/hdf5_file.hpp"
+
+namespace forceline::ensemble {
+
+// Version of the state and checkpoint layout; a reader rejects files from a newer one.
+inline constexpr std::int64_t kSchemaVersion = 1;
+
+// Stored with every file: which experiment, realisation and code produced it.
+struct Provenance {
+  nlohmann::json experiment;  // the experiment JSON as read
+  std::uint64_t seed = 0;     // realisation_seed(experiment seed, realisation)
+  std::int64_t realisation = 0;
+  int threads = 1;           // OpenMP threads inside the realisation (bitwise results depend on it)
+  std::string code_version;  // "0.1.0 (abc1234)"; the writer fills it when empty
+};
+
+// forceline's version and git revision, as compiled in.
+std::string code_version();
+
+// Measures of a finished realisation, stored as attributes of its state.
+struct RunRecord {
+  std::int64_t inserted = 0, removed = 0, retained = 0, steps = 0;
+  double wall_seconds = 0;      // summed over every process that worked on it
+  double packing_fraction = 0;  // solid (2-D: area) fraction in a probe volume, see FORMATS.md
+  double coordination = 0, coordination_no_rattlers = 0, rattler_fraction = 0;
+  std::int64_t contacts = 0;
+};
+
+// Particles and contact network at one instant: a final static state ("state") or a
+// snapshot during deposition ("snapshot").
+struct ParticleState {
+  std::string kind = "state";
+  Provenance provenance;
+  core::Particles particles;
+  std::vector<core::Contact> contacts;  // i, j: indices into particles; j = -1 for a wall
+  std::vector<core::Wall> walls;
+  std::vector<std::array<double, 3>> wall_forces;  // force of wall w on the grains
+  core::Box box;
+  bool planar = false;
+  double time = 0;
+  std::int64_t step = 0;
+  bool is_static = false;
+  std::string message;
+  RunRecord record;  // final states only
+};
+
+// The state of a simulation whose contacts were just recorded (Simulation::evaluate_contacts()).
+ParticleState capture_state(const core::Simulation& sim, bool planar);
+
+void write_state(const std::string& path, const ParticleState& s);
+ParticleState read_state(const std::string& path);
+// Attributes only (no payload read, so checksums are not verified): for summaries.
+ParticleState read_state_header(const std::string& path);
+
+// XDMF 3 sidecar describing the particles of an HDF5 state as points with their fields.
+void write_xdmf(const std::string& xdmf_path, const std::string& h5_path, const ParticleState& s);
+
+// Depositor state in a checkpoint.
+struct DepositorState {
+  std::int64_t inserted = 0, fills = 0, next_id = 1;
+  double last_time = 0;
+  std::string rng;  // std::mt19937_64 as text
+};
+
+struct Checkpoint {
+  Provenance provenance;
+  core::Particles particles;  // in the simulation's current order, checkpointed fields
+  core::DynamicState dynamic;
+  DepositorState depositor;
+  RunProgress progress;
+  double wall_seconds = 0;  // spent on this realisation so far
+};
+
+Checkpoint make_checkpoint(const RealisationRunner& r, Provenance prov, double wall_seconds);
+void write_checkpoint(const std::string& path, const Checkpoint& c);
+Checkpoint read_checkpoint(const std::string& path);
+
+// Writes `path` through a temporary file in the same folder: `fill(tmp_path)` writes the
+// temporary, which is then fsync'ed and renamed over `path` (and the folder fsync'ed).
+// A crash at any moment leaves either the old file or the new one, never a mixture.
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& fill);
+void write_text_atomically(const std::string& path, const std::string& text);
+
+}  // namespace forceline::ensemble

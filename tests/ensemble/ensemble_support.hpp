@@ -1,0 +1,136 @@
+#pragma once
+// Helpers of the ensemble tests: a tiny experiment that reaches its static state in about
+// half a second, bitwise comparison of state files, and running the forceline binary.
+#include <doctest/doctest.h>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ensemble/state_file.hpp"
+
+namespace forceline::test {
+
+namespace fs = std::filesystem;
+
+// 30 grains rained into a 2-D box 9 d_p wide (three fills), softer contacts (kn = 2e4,
+// dt = 4e-4, still 20+ steps per contact) and a looser static threshold so that a
+// realisation takes ~25 time units and well under a second.
+inline nlohmann::json tiny_box() {
+  return nlohmann::json::parse(R"({
+    "name": "tiny_box", "geometry": "silo", "dimension": 2, "seed": 5,
+    "contact": {"kn": 2e4}, "dt": 4e-4,
+    "box": {"lo": [-5, -1, -1], "hi": [5, 1, 20]},
+    "walls": [{"type": "plane", "name": "floor", "axis": "z", "position": 0},
+              {"type": "plane", "name": "left", "axis": "x", "position": -4.5},
+              {"type": "plane", "name": "right", "axis": "x", "position": 4.5}],
+    "deposition": {"region": {"shape": "cuboid", "x": [-4, 4], "z": [7, 13]},
+                   "solid_fraction": 0.2, "diameter": [0.8, 1.2], "count": 30},
+    "stop": {"max_time": 60, "threshold": 1e-7, "window": 0.5}
+  })");
+}
+inline constexpr int kTinyCount = 30;
+
+// A fresh folder under the build tree.
+inline std::string scratch(const std::string& name) {
+  const fs::path p = fs::path(FORCELINE_BINARY_DIR) / "test_scratch" / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+inline std::string write_json(const std::string& path, const nlohmann::json& j) {
+  std::ofstream(path) << j.dump(1) << "\n";
+  return path;
+}
+
+static_assert(offsetof(core::Contact, overlap) == offsetof(core::Contact, nx) + 9 * sizeof(double),
+              "the contact comparison below expects nx .. overlap contiguous");
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// Every dataset of two final states is bitwise identical.
+inline void check_same_state(const std::string& a, const std::string& b) {
+  INFO("comparing " << a << " with " << b);
+  const auto sa = ensemble::read_state(a);
+  const auto sb = ensemble::read_state(b);
+  CHECK(sa.step == sb.step);
+  CHECK(std::memcmp(&sa.time, &sb.time, sizeof(double)) == 0);
+  CHECK(sa.is_static == sb.is_static);
+  CHECK(sa.particles.size() == sb.particles.size());
+  sa.particles.for_each_field([&](const char* name, const auto& v, bool) {
+    INFO("particles/" << name);
+    bool same = false;
+    sb.particles.for_each_field([&](const char* other, const auto& w, bool) {
+      if constexpr (std::is_same_v<decltype(v), decltype(w)>)
+        if (std::strcmp(name, other) == 0) same = same_bits(v, w);
+    });
+    CHECK(same);
+  });
+  REQUIRE(sa.contacts.size() == sb.contacts.size());
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < sa.contacts.size(); ++k) {
+    const auto &p = sa.contacts[k], &q = sb.contacts[k];
+    // nx .. overlap: ten contiguous doubles (the struct has padding before them)
+    if (p.i != q.i || p.j != q.j || p.wall != q.wall ||
+        std::memcmp(&p.nx, &q.nx, 10 * sizeof(double)) != 0)
+      ++differing;
+  }
+  CHECK(differing == 0);
+  REQUIRE(sa.wall_forces.size() == sb.wall_forces.size());
+  for (std::size_t w = 0; w < sa.wall_forces.size(); ++w)
+    CHECK(std::memcmp(sa.wall_forces[w].data(), sb.wall_forces[w].data(), 3 * sizeof(double)) == 0);
+  CHECK(sa.record.retained == sb.record.retained);
+  CHECK(sa.record.removed == sb.record.removed);
+}
+
+inline std::string forceline_binary() {
+  return std::string(FORCELINE_BINARY_DIR) + "/apps/forceline";
+}
+
+// Starts `forceline ARGS...` with stdout and stderr appended to `log`.
+inline pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const std::string bin = forceline_binary();
+  std::vector<std::string> all{bin};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Exit status of a finished child: its code, or 128 + signal.
+inline int wait_exit(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+inline std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+}  // namespace forceline::test

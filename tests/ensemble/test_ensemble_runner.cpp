@@ -1,0 +1,371 @@
+// The ensemble runner: final static states are bitwise identical whether the ensemble runs
+// uninterrupted, with another checkpoint interval, 1 or 2 realisations at a time, in
+// shards, or killed (SIGTERM, then SIGKILL at random moments) and resumed each time;
+// corrupt checkpoints are reported by name while the other realisations finish; finished
+// states are never overwritten.
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "ensemble/ensemble_runner.hpp"
+#include "ensemble/hdf5_file.hpp"
+#include "ensemble/state_file.hpp"
+#include "ensemble_support.hpp"
+
+using namespace forceline;
+namespace fs = std::filesystem;
+using Status = ensemble::RealisationOutcome::Status;
+
+namespace {
+
+constexpr int kN = 4;  // realisations in the test ensembles
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+std::string state_of(const std::string& dir, std::int64_t k) {
+  return ensemble::realisation_dir(dir, k) + "/state.h5";
+}
+std::string checkpoint_of(const std::string& dir, std::int64_t k) {
+  return ensemble::realisation_dir(dir, k) + "/checkpoint.h5";
+}
+
+ensemble::EnsembleOptions options(const std::string& experiment, const std::string& out,
+                                  int threads) {
+  ensemble::EnsembleOptions o;
+  o.experiment = experiment;
+  o.out = out;
+  o.realisations = kN;
+  o.threads = threads;
+  o.threads_per_realisation = 1;
+  o.checkpoint_wall = 0;
+  o.progress_mode = 0;
+  o.progress = std::fopen((out + ".log").c_str(), "a");
+  return o;
+}
+
+ensemble::EnsembleReport run(ensemble::EnsembleOptions o) {
+  auto r = ensemble::run_ensemble(o);
+  std::fclose(o.progress);
+  return r;
+}
+
+// The reference: the tiny-box ensemble run uninterrupted, one realisation at a time, with
+// no checkpoints at all. Computed once for every test below.
+const std::string& reference() {
+  static const std::string dir = [] {
+    const std::string base = test::scratch("ens_reference");
+    const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+    const std::string out = base + "/out";
+    const auto rep = run(options(exp, out, 1));
+    REQUIRE(rep.ok());
+    REQUIRE(rep.done == kN);
+    return out;
+  }();
+  return dir;
+}
+
+void check_same_ensemble(const std::string& a, const std::string& b) {
+  for (int k = 0; k < kN; ++k) test::check_same_state(state_of(a, k), state_of(b, k));
+}
+
+// A checkpoint of a realisation past step 0 that is still inserting grains.
+bool depositing(const ensemble::Checkpoint& c) {
+  return c.dynamic.step > 0 && c.depositor.inserted < test::kTinyCount;
+}
+
+// (realisation, step) of every depositing checkpoint in `out` now.
+std::set<std::pair<int, std::int64_t>> depositing_checkpoints(const std::string& out) {
+  std::set<std::pair<int, std::int64_t>> s;
+  for (int k = 0; k < kN; ++k) {
+    const std::string p = checkpoint_of(out, k);
+    if (!fs::exists(p)) continue;
+    try {
+      const auto c = ensemble::read_checkpoint(p);
+      if (depositing(c)) s.insert({k, c.dynamic.step});
+    } catch (const std::exception&) {
+      // replaced while being read: the next poll sees the new one
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the reference ensemble: every realisation static, a summary, an experiment copy") {
+  const std::string& out = reference();
+  for (int k = 0; k < kN; ++k) {
+    const auto s = ensemble::read_state(state_of(out, k));
+    CHECK(s.is_static);
+    CHECK(s.provenance.realisation == k);
+    CHECK(s.provenance.seed == ensemble::realisation_seed(5, k));
+    CHECK(s.record.retained == test::kTinyCount);
+    CHECK(s.record.coordination > 2.0);  // a frictional packing under gravity
+    CHECK(!fs::exists(checkpoint_of(out, k)));
+    CHECK(fs::exists(ensemble::realisation_dir(out, k) + "/state.xdmf"));
+  }
+  // realisations differ from each other
+  CHECK(ensemble::read_state(state_of(out, 0)).particles.x !=
+        ensemble::read_state(state_of(out, 1)).particles.x);
+  const auto summary = nlohmann::json::parse(test::read_text(out + "/summary.json"));
+  CHECK(summary["finished"] == kN);
+  CHECK(summary["static"] == kN);
+  CHECK(summary["per_realisation"].size() == kN);
+  CHECK(summary["mean"]["particles"] == static_cast<double>(test::kTinyCount));
+  CHECK(summary["mean"]["coordination"].get<double>() > 2.0);
+  CHECK(summary["steps"].get<std::int64_t>() > 0);
+  CHECK(nlohmann::json::parse(test::read_text(out + "/experiment.json")) == test::tiny_box());
+}
+
+TEST_CASE(
+    "two at a time with checkpoints every 0.3 time units, and in two shards: bitwise identical") {
+  const std::string base = test::scratch("ens_two_at_a_time");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  {
+    auto o = options(exp, base + "/out", 2);
+    o.checkpoint_every = 0.3;
+    const auto rep = run(o);
+    CHECK(rep.ok());
+    CHECK(rep.done == kN);
+    check_same_ensemble(reference(), base + "/out");
+  }
+  {
+    // shards 2/2 then 1/2 into one folder, each run one realisation at a time
+    for (int shard : {2, 1}) {
+      auto o = options(exp, base + "/sharded", 1);
+      o.shard = shard;
+      o.shards = 2;
+      o.checkpoint_every = 1.0;
+      const auto rep = run(o);
+      CHECK(rep.ok());
+      CHECK(rep.done == kN / 2);
+      CHECK(fs::exists(base + "/sharded/summary_shard_" + std::to_string(shard) + "_of_2.json"));
+    }
+    check_same_ensemble(reference(), base + "/sharded");
+  }
+  // rerunning the same command finds everything done and rewrites nothing
+  const auto before = fs::last_write_time(state_of(base + "/out", 0));
+  const auto rep = run(options(exp, base + "/out", 2));
+  CHECK(rep.skipped == kN);
+  CHECK(fs::last_write_time(state_of(base + "/out", 0)) == before);
+  // a different experiment is refused
+  auto other = test::tiny_box();
+  other["seed"] = 6;
+  const std::string exp2 = test::write_json(base + "/other.json", other);
+  CHECK_THROWS_WITH(run(options(exp2, base + "/out", 2)),
+                    doctest::Contains("holds a different experiment"));
+}
+
+TEST_CASE(
+    "killed by SIGTERM and then by SIGKILL at random moments, resumed each time: bitwise "
+    "identical") {
+  const std::string base = test::scratch("ens_killed");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  const std::string out = base + "/out";
+  const std::string log = base + "/forceline.log";
+  const std::vector<std::string> args = {"run",
+                                         exp,
+                                         "--out",
+                                         out,
+                                         "--realisations",
+                                         std::to_string(kN),
+                                         "--threads",
+                                         "2",
+                                         "--checkpoint-every",
+                                         "0.25",
+                                         "--log"};
+  // kill delays from a fixed seed, so a failure can be replayed
+  std::mt19937 rng(20240613);
+  std::uniform_int_distribution<int> delay_ms(40, 350);
+  int sigkills = 0, launches = 0;
+  bool resumed_depositing_after_sigkill = false;
+  bool after_sigkill = false;
+  auto poll_until = [&](pid_t pid, const std::function<bool()>& ready) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20)) {
+      if (waitpid(pid, nullptr, WNOHANG) == pid) return false;  // exited already (reaped)
+      if (ready()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return false;
+  };
+  for (;;) {
+    REQUIRE(launches < 20);
+    // what the next process will resume from
+    const auto from = depositing_checkpoints(out);
+    if (after_sigkill && !from.empty()) resumed_depositing_after_sigkill = true;
+    const pid_t pid = test::spawn(args, log);
+    ++launches;
+    if (launches == 1) {
+      // SIGTERM once a realisation has a checkpoint mid-deposition: a clean exit (143)
+      REQUIRE(poll_until(pid, [&] { return !depositing_checkpoints(out).empty(); }));
+      kill(pid, SIGTERM);
+      CHECK(test::wait_exit(pid) == 128 + SIGTERM);
+      CHECK(contains(test::read_text(log), "interrupted; checkpoints written"));
+      for (int k = 0; k < kN; ++k)  // everything on disk is readable
+        if (fs::exists(checkpoint_of(out, k)))
+          CHECK_NOTHROW(ensemble::read_checkpoint(checkpoint_of(out, k)));
+      continue;
+    }
+    if (launches == 2) {
+      // SIGKILL right after a newer mid-deposition checkpoint appears
+      const bool seen = poll_until(pid, [&] {
+        for (const auto& c : depositing_checkpoints(out))
+          if (!from.count(c)) return true;
+        return false;
+      });
+      if (seen) {
+        kill(pid, SIGKILL);
+        CHECK(test::wait_exit(pid) == 128 + SIGKILL);
+        ++sigkills;
+        after_sigkill = true;
+        continue;
+      }
+      REQUIRE(false);  // the run ended before any new checkpoint mid-deposition
+    }
+    if (sigkills < 6) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
+      if (kill(pid, SIGKILL) == 0) {
+        const int rc = test::wait_exit(pid);
+        if (rc == 128 + SIGKILL) {
+          ++sigkills;
+          after_sigkill = true;
+          continue;
+        }
+        CHECK(rc == 0);  // finished just before the kill
+        break;
+      }
+    }
+    const int rc = test::wait_exit(pid);
+    INFO(test::read_text(log));
+    CHECK(rc == 0);
+    break;
+  }
+  MESSAGE(launches << " launches, " << sigkills << " SIGKILLs");
+  CHECK(sigkills >= 2);
+  CHECK(resumed_depositing_after_sigkill);
+  const std::string l = test::read_text(log);
+  CHECK(contains(l, "resumed from checkpoint"));
+  check_same_ensemble(reference(), out);
+  for (int k = 0; k < kN; ++k) CHECK(!fs::exists(checkpoint_of(out, k)));
+  // no temporary files left behind by the kills
+  for (const auto& f : fs::recursive_directory_iterator(out))
+    CHECK_MESSAGE(f.path().filename().string().find(".tmp.") == std::string::npos,
+                  f.path().string());
+}
+
+TEST_CASE(
+    "a truncated and a byte-flipped checkpoint are reported by name; the other realisations "
+    "finish") {
+  const std::string base = test::scratch("ens_corrupt");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  const std::string out = base + "/out";
+  // stop the ensemble once every realisation has a checkpoint
+  {
+    std::atomic<bool> stop{false};
+    std::thread watcher([&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      while (!stop && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+        bool all = true;
+        for (int k = 0; k < kN; ++k) all = all && fs::exists(checkpoint_of(out, k));
+        if (all) stop = true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+    auto o = options(exp, out, kN);
+    o.checkpoint_every = 0.2;
+    o.stop = &stop;
+    const auto rep = run(o);
+    watcher.join();
+    REQUIRE(rep.interrupted == kN);
+  }
+  const std::string truncated = checkpoint_of(out, 0), flipped = checkpoint_of(out, 1);
+  fs::resize_file(truncated, fs::file_size(truncated) / 2);
+  {
+    // a byte in the middle of the stored payload of /particles/x
+    std::uint64_t at = 0;
+    {
+      auto f = ensemble::h5::File::open(flipped);
+      const auto chunks = f.root().group("particles").storage("x");
+      REQUIRE(chunks.size() == 1);
+      at = chunks[0].first + chunks[0].second / 2;
+    }
+    std::fstream f(flipped, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(at));
+    char c = 0;
+    f.read(&c, 1);
+    c = static_cast<char>(c ^ 0x10);
+    f.seekp(static_cast<std::streamoff>(at));
+    f.write(&c, 1);
+  }
+  const std::string bytes_truncated = test::read_text(truncated),
+                    bytes_flipped = test::read_text(flipped);
+
+  // the command line: errors named, exit status 1, the others finished
+  const std::string log = base + "/cli.log";
+  const int rc =
+      test::wait_exit(test::spawn({"run", exp, "--out", out, "--threads", "2", "--log"}, log));
+  const std::string l = test::read_text(log);
+  INFO(l);
+  CHECK(rc == 1);
+  CHECK(contains(l, "realisation 0 failed: cannot resume: " + truncated));
+  CHECK(contains(l, "truncated"));
+  CHECK(contains(l, "realisation 1 failed: cannot resume: " + flipped + ": /particles/x"));
+  CHECK(contains(l, "checksum"));
+  CHECK(contains(l, "--restart-corrupt"));
+  for (int k = 2; k < kN; ++k) test::check_same_state(state_of(reference(), k), state_of(out, k));
+  CHECK(!fs::exists(state_of(out, 0)));
+  // the bad files are left exactly as they were
+  CHECK(test::read_text(truncated) == bytes_truncated);
+  CHECK(test::read_text(flipped) == bytes_flipped);
+  const auto summary = nlohmann::json::parse(test::read_text(out + "/summary.json"));
+  CHECK(summary["failed"] == nlohmann::json::array({0, 1}));
+
+  // asked to, the runner sets them aside and starts them again: the same static states
+  auto o = options(exp, out, 2);
+  o.restart_corrupt = true;
+  const auto rep = run(o);
+  CHECK(rep.ok());
+  CHECK(rep.done == 2);
+  CHECK(rep.skipped == kN - 2);
+  CHECK(fs::exists(truncated + ".corrupt"));
+  check_same_ensemble(reference(), out);
+
+  // a damaged finished state is reported and never overwritten
+  const std::string state = state_of(out, 3);
+  fs::resize_file(state, fs::file_size(state) - 100);
+  const std::string damaged = test::read_text(state);
+  const auto rep2 = run(options(exp, out, 2));
+  CHECK(rep2.failed == 1);
+  CHECK(contains(rep2.outcomes[3].message, "finished state unreadable: " + state));
+  CHECK(test::read_text(state) == damaged);
+}
+
+TEST_CASE("snapshots during deposition at the requested times leave the run undisturbed") {
+  const std::string base = test::scratch("ens_snapshots");
+  auto j = test::tiny_box();
+  j["snapshots"] = {{"times", {0.5, 2.0, 6.0}}};
+  const std::string exp = test::write_json(base + "/tiny_box.json", j);
+  auto o = options(exp, base + "/out", 2);
+  o.realisations = 1;
+  o.checkpoint_every = 0.7;
+  REQUIRE(run(o).ok());
+  const std::string dir = ensemble::realisation_dir(base + "/out", 0);
+  const double times[] = {0.5, 2.0, 6.0};
+  for (int s = 0; s < 3; ++s) {
+    const auto snap = ensemble::read_state(dir + "/snapshot_000" + std::to_string(s) + ".h5");
+    CHECK(snap.kind == "snapshot");
+    CHECK(snap.time >= times[s] - 1e-9);
+    CHECK(snap.time < times[s] + 0.011);  // the first check point (every 0.01) at or after it
+    CHECK(snap.particles.size() > 0);
+    if (s == 2) CHECK(!snap.contacts.empty());  // grains have landed by t = 6
+  }
+  CHECK(!fs::exists(dir + "/snapshot_0003.h5"));
+  // the final state equals the reference's (the experiment JSON differs only by "snapshots")
+  test::check_same_state(state_of(reference(), 0), state_of(base + "/out", 0));
+}
