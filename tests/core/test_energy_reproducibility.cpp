@@ -115,7 +115,7 @@ bool bitwise_equal(const core::Particles& a, const core::Particles& b) {
       if (std::strcmp(name, nb) != 0) return;
       if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>) {
         if (std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
-          MESSAGE("field " << name << " differs");
+          MESSAGE("field " << std::string(name) << " differs");
           same = false;
         }
       }

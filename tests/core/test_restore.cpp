@@ -23,19 +23,21 @@ World world(int threads) {
   w.cfg = test::silbert_config();
   w.cfg.gravity = {0, 0, -1};
   w.cfg.threads = threads;
-  w.cfg.box.lo = {-6, -6, -1};
-  w.cfg.box.hi = {6, 6, 30};
+  w.cfg.contact.gamma_n = 300;  // restitution ~0.46: grains stop bouncing back into the region
+  w.cfg.box.lo = {-3, -3, -1};
+  w.cfg.box.hi = {3, 3, 30};
   w.cfg.box.periodic = {true, true, false};
   core::Wall floor;
   core::Wall lid;  // a plane moving down slowly: its position is state too
   lid.position = 29;
   lid.velocity = -0.5;
   w.cfg.walls = {floor, lid};
-  w.spec.region.lo = {-6, -6, 8};
-  w.spec.region.hi = {6, 6, 14};
-  w.spec.solid_fraction = 0.05;
+  w.spec.region.lo = {-3, -3, 2};
+  w.spec.region.hi = {3, 3, 8};
+  w.spec.solid_fraction = 0.1;
   w.spec.count = 300;
   w.del.z_below = 0.2;  // nothing should get there, but the rule runs every check
+  w.cfg.walls[1].velocity = -0.2;
   return w;
 }
 
@@ -56,7 +58,7 @@ bool same(const core::Particles& a, const core::Particles& b) {
     b.for_each_field([&](const char* nb, const auto& vb, bool) {
       if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>)
         if (std::strcmp(name, nb) == 0 && std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
-          MESSAGE("field " << name << " differs");
+          MESSAGE("field " << std::string(name) << " differs");
           eq = false;
         }
     });
@@ -72,13 +74,16 @@ TEST_CASE("continuing from an exported state is bitwise identical to an uninterr
     const World w = world(threads);
     core::Simulation ref(w.cfg, core::Particles{});
     core::Depositor ref_dep(w.spec, 99);
-    advance(ref, ref_dep, w.del, 60);
+    advance(ref, ref_dep, w.del, 1200);
 
     core::Simulation a(w.cfg, core::Particles{});
     core::Depositor a_dep(w.spec, 99);
-    advance(a, a_dep, w.del, 23);  // mid-deposition: the region has been refilled
+    advance(a, a_dep, w.del, 800);  // t = 8: mid-deposition, the first grains are settling
     REQUIRE(a_dep.fills() >= 1);
     REQUIRE(!a_dep.done());
+    std::size_t touching = 0;  // the history being carried must exist
+    for (double s0 : a.export_state().rows.s0) touching += s0 != 0.0;
+    REQUIRE(touching > 20);
     // the checkpoint: copies of everything, as a file would hold them
     const core::Particles saved = a.particles();
     const core::DynamicState state = a.export_state();
@@ -86,7 +91,7 @@ TEST_CASE("continuing from an exported state is bitwise identical to an uninterr
     core::Simulation b(w.cfg, saved, state);
     core::Depositor b_dep(w.spec, 12345);  // wrong seed on purpose: the state must override it
     b_dep.restore(a_dep.inserted(), a_dep.fills(), a_dep.next_id(), a_dep.last_insert_time(), rng);
-    advance(b, b_dep, w.del, 37);
+    advance(b, b_dep, w.del, 400);
     CHECK(b.step_count() == ref.step_count());
     CHECK(b_dep.inserted() == ref_dep.inserted());
     CHECK(b.walls()[1].position == ref.walls()[1].position);
