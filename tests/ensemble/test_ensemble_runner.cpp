@@ -56,10 +56,21 @@ ensemble::EnsembleReport run(ensemble::EnsembleOptions o) {
 }
 
 // The reference: the tiny-box ensemble run uninterrupted, one realisation at a time, with
-// no checkpoints at all. Computed once for every test below.
+// no checkpoints at all. Computed once per process (ctest runs test cases as separate
+// processes, two at a time: hence a folder per process, removed at exit).
+struct ScratchOwner {
+  std::string path;
+  ~ScratchOwner() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove_all(path, ec);
+  }
+};
+
 const std::string& reference() {
+  static ScratchOwner owner;
   static const std::string dir = [] {
-    const std::string base = test::scratch("ens_reference");
+    const std::string base = test::scratch("ens_reference_" + std::to_string(getpid()));
+    owner.path = base;
     const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
     const std::string out = base + "/out";
     const auto rep = run(options(exp, out, 1));
