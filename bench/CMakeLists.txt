@@ -9,7 +9,10 @@ foreach(src ${bench_sources})
 endforeach()
 
 # CI runs every benchmark once for a handful of steps so that they cannot rot; the quick
-# runs assert nothing about timings.
+# runs assert nothing about timings. (The top level enables testing after this folder.)
+if(FORCELINE_BUILD_TESTS)
+  enable_testing()
+endif()
 if(FORCELINE_BUILD_TESTS AND TARGET dem_bench)
   add_test(NAME bench_quick COMMAND dem_bench --quick --out ${CMAKE_CURRENT_BINARY_DIR}/quick.json)
   set_tests_properties(bench_quick PROPERTIES TIMEOUT 120)
