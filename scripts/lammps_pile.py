@@ -38,8 +38,9 @@ stock LAMMPS commands:
     `growth` over `window`) runs between `run` chunks of 1 time unit, so it falls on the
     same times as forceline's (multiples of the window) only when the window is a whole
     number of time units; pouring is then stopped with `unfix`.
-  * A new `run` command per chunk does LAMMPS' setup force call (no shear-history update)
-    at the chunk boundary; forceline has no such call after its first step.
+  * The chunks are `run N pre no`, so they continue one another without LAMMPS' setup
+    (which would also make fix pour insert a batch at the start of every run command);
+    only the run after `unfix pour` does the setup force call (no shear-history update).
   * Atom sorting is left on (it only reorders memory; it matters for bitwise comparisons,
     not for this statistical one).
 """
@@ -165,7 +166,8 @@ def write_inputs(e, outdir, seed=None):
     w("region ins cylinder z %s %s %s %s %s side in units box"
       % (g17(cx), g17(cy), g17(float(reg["radius"])), g17(z0), g17(z1)))
     # vol = phi r_max^3/<r^3>: the same mean placed volume as forceline's solid fraction
-    w("fix pour mobile pour %d 1 %d region ins vol %s 50 diam range %s %s dens %s %s"
+    # 200 attempts per grain, as forceline's Depositor (fix pour's default is 50)
+    w("fix pour mobile pour %d 1 %d region ins vol %s 200 diam range %s %s dens %s %s"
       % (count, seed, g17(vol), g17(dmin), g17(dmax), g17(rho), g17(rho)))
     if dele:
         parts = []
@@ -207,15 +209,20 @@ def write_inputs(e, outdir, seed=None):
         growth = float(level.get("growth", 0.01))
         w('variable leveldue equal "(v_pouring > 0) && ((step %% %d) == 0)"' % lw_steps)
         w('variable levelled equal "(v_lastcount > 0) && (v_nmob < v_lastcount*%s)"' % g17(1 + growth))
+    # `pre no`: no setup between chunks, so the chunks run as one run (a setup would make
+    # fix pour insert a batch at the first step of every run command); the run after an
+    # `unfix` needs the setup (pre yes)
+    w("variable pre string yes")
     w("variable chunk loop %d" % nchunks)
     w("label chunkloop")
-    w("run %d post no" % steps_chunk)
+    w("run %d pre ${pre} post no" % steps_chunk)
+    w("variable pre string no")
     w('if "${stop} == 1" then "jump SELF done"')
     w('if "${pouring} > 0 && ${inserted} >= %d" then "variable pouring equal 0" '
       '"print \'POURED all %d at step $(step)\'"' % (count, count))
     if level:
         w('if "${leveldue} == 1 && ${levelled} == 1" then "unfix pour" '
-          '"variable pouring equal 0" "print \'LEVELLED at step $(step): retained ${nmob}, '
+          '"variable pre string yes" "variable pouring equal 0" "print \'LEVELLED at step $(step): retained ${nmob}, '
           'was ${lastcount}\'"')
         w('if "${leveldue} == 1" then "variable lastcount equal ${nmob}"')
     w("next chunk")
