@@ -16,6 +16,9 @@ struct ContactParams {
   double gamma_n = 50.0;        // normal damping (rate, multiplied by m_eff)
   double gamma_t = 0.0;         // tangential damping (LAMMPS dampflag 0 => 0)
   double mu = 0.5;              // particle-particle friction coefficient
+  // After projecting the history onto the tangent plane, restore its magnitude (LAMMPS
+  // `pair granular`); gran/*/history projects without rescaling (the default).
+  bool rescale_history = false;
 };
 
 // The geometry and kinematics of one touching pair (or particle-wall contact), in the
@@ -92,6 +95,13 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
     shear[0] -= rsht * c.delx;
     shear[1] -= rsht * c.dely;
     shear[2] -= rsht * c.delz;
+    if (p.rescale_history) {
+      const double prj = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+      const double scale = prj > 0 ? std::sqrt(shrmag_sq) / prj : 0.0;
+      shear[0] *= scale;
+      shear[1] *= scale;
+      shear[2] *= scale;
+    }
   }
 
   const double mgt = c.meff * p.gamma_t;

@@ -21,6 +21,7 @@ core::ContactParams read_contact(JsonReader& r) {
   p.gamma_n = r.non_negative("gamma_n", 50.0);
   p.gamma_t = r.non_negative("gamma_t", 0.0);
   p.mu = r.non_negative("mu", 0.5);
+  p.rescale_history = r.boolean("rescale_history", false);
   r.finish();
   return p;
 }

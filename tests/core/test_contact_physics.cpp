@@ -208,3 +208,27 @@ TEST_CASE("kernel normal force is minus the derivative of the elastic energy") {
     }
   }
 }
+
+TEST_CASE("history projection: plain (gran/*/history) shrinks it, rescaled (pair granular) keeps |s|") {
+  // a contact whose normal has turned by 30 degrees since the history was stored along x
+  core::ContactParams cp;
+  cp.mu = 1e9;  // never slides: only the projection acts
+  const double th = M_PI / 6;
+  core::ContactInput c{};
+  c.delx = -std::sin(th) * 0.99;
+  c.delz = std::cos(th) * 0.99;
+  c.rsq = 0.99 * 0.99;
+  c.radsum = 1.0;
+  c.meff = 0.5;
+  c.mu = cp.mu;
+  for (bool rescale : {false, true}) {
+    cp.rescale_history = rescale;
+    double s[3] = {1e-3, 0, 0};
+    core::contact_force<core::ContactLaw::hooke>(cp, c, s, true, 0.0);  // dt = 0: no growth
+    const double mag = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    const double along_n = (s[0] * c.delx + s[2] * c.delz) / 0.99;
+    CHECK(std::fabs(along_n) < 1e-18);  // tangent to the contact plane in both cases
+    // plain projection keeps the tangential part |s| cos(30 deg); rescaling restores |s|
+    CHECK(mag == doctest::Approx(rescale ? 1e-3 : 1e-3 * std::cos(th)).epsilon(1e-12));
+  }
+}
