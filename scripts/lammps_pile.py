@@ -41,6 +41,9 @@ stock LAMMPS commands:
   * The chunks are `run N pre no`, so they continue one another without LAMMPS' setup
     (which would also make fix pour insert a batch at the start of every run command);
     only the run after `unfix pour` does the setup force call (no shear-history update).
+  * `neigh_modify exclude type 2 2`: base-base pairs (touching in the close-packed
+    monolayer) are kept out of the neighbour list, as forceline never makes them contacts
+    (it makes LAMMPS about 4x faster here while the pile is small).
   * Atom sorting is left on (it only reorders memory; it matters for bitwise comparisons,
     not for this statistical one).
 """
@@ -159,6 +162,8 @@ def write_inputs(e, outdir, seed=None):
     w("pair_coeff * *")
     w("neighbor %s bin" % g17(skin))
     w("neigh_modify delay 0 every 1 check yes")
+    # frozen-frozen pairs are never contacts (forceline skips them too): keep them out of the list
+    w("neigh_modify exclude type 2 2")
     w("timestep %s" % g17(dt))
     w("fix freeze base freeze")
     w("fix integ mobile nve/sphere")
