@@ -26,6 +26,10 @@ stock LAMMPS commands:
     forceline places grains until their volume is solid_fraction * V_region. The `vol`
     given to fix pour is therefore solid_fraction * r_max^3 / <r^3> (d uniform in
     [dmin, dmax]) so that the mean placed volume is the same.
+  * Placement inside the region: forceline keeps each sphere wholly inside (centre at least
+    r from every face, heights uniform); fix pour puts centres anywhere in the cylinder, so
+    spheres may stick out by up to r (for the rained pile, R_d = R: a few more grains land
+    just inside the rim and roll off).
   * Overlap-free placement: fix pour tests new grains against each other and against grains
     within the insertion slab, with at most 50 attempts per grain (a warning, not a refill,
     when a batch falls short); forceline tests against every grain near the region.
