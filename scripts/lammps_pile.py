@@ -41,7 +41,10 @@ stock LAMMPS commands:
     follow forceline's check points. The level-off test (retained count grows by less than
     `growth` over `window`) runs between `run` chunks of 1 time unit, so it falls on the
     same times as forceline's (multiples of the window) only when the window is a whole
-    number of time units; pouring is then stopped with `unfix`.
+    number of time units; pouring is then stopped with `unfix`. On a bare base the retained
+    count can fall for a while (grains bounce and roll off the rim before a heap holds
+    them), which ends pouring long before the pile has formed: --level-start T skips the
+    test before time T (forceline's rule is exposed to the same transient).
   * The chunks are `run N pre no`, so they continue one another without LAMMPS' setup
     (which would also make fix pour insert a batch at the start of every run command);
     only the run after `unfix pour` does the setup force call (no shear-history update).
@@ -85,7 +88,7 @@ def g17(v):
     return "%.17g" % v
 
 
-def write_inputs(e, outdir, seed=None):
+def write_inputs(e, outdir, seed=None, level_start=0.0):
     if e.get("geometry") != "pile" or int(e.get("dimension", 3)) != 3:
         raise SystemExit("lammps_pile.py: only 3-D piles (geometry 'pile', dimension 3)")
     dep = e["deposition"]
@@ -216,7 +219,10 @@ def write_inputs(e, outdir, seed=None):
     if level:
         lw_steps = int(round(float(level["window"]) / dt))
         growth = float(level.get("growth", 0.01))
-        w('variable leveldue equal "(v_pouring > 0) && ((step %% %d) == 0)"' % lw_steps)
+        # level_start > 0 (not forceline's rule): no level-off test before that time
+        start_steps = int(round(level_start / dt))
+        w('variable leveldue equal "(v_pouring > 0) && ((step %% %d) == 0) && (step >= %d)"'
+          % (lw_steps, start_steps))
         w('variable levelled equal "(v_lastcount > 0) && (v_nmob < v_lastcount*%s)"' % g17(1 + growth))
     # `pre no`: no setup between chunks, so the chunks run as one run (a setup would make
     # fix pour insert a batch at the first step of every run command); the run after an
@@ -255,10 +261,13 @@ def main():
     ap.add_argument("experiment")
     ap.add_argument("--dir", default=".", help="where to write in.pile and base.data")
     ap.add_argument("--seed", type=int, default=None, help="fix pour seed (default: experiment's)")
+    ap.add_argument("--level-start", type=float, default=0.0,
+                    help="no level-off test before this time (default 0: forceline's rule); "
+                         "the first count is taken then, the first test one window later")
     a = ap.parse_args()
     with open(a.experiment) as f:
         e = json.load(f)
-    n = write_inputs(e, a.dir, a.seed)
+    n = write_inputs(e, a.dir, a.seed, a.level_start)
     print("wrote %s/in.pile and base.data (%d base spheres)" % (a.dir, n))
 
 
