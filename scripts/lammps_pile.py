@@ -22,6 +22,10 @@ stock LAMMPS commands:
     own clock, with heights biased towards the top (h = hi - u^2 (hi - lo)) and each grain
     given the velocity it would have had falling from the region's top
     (v_z = -sqrt(2 g (hi - z))). The stream is continuous rather than in drained batches.
+    Every grain then lands as if dropped from the region's top: in a tall region (the
+    funnel, L_d = 16.7) that is much more energy than forceline's release at rest from a
+    uniform height. --release-at-rest ends a run on every insertion step and sets the new
+    batch at rest (`velocity ... set 0 0 0`, after one half-kick of gravity).
   * Solid fraction. fix pour sizes a batch as vol * V_region / V(r_max) for `diam range`;
     forceline places grains until their volume is solid_fraction * V_region. The `vol`
     given to fix pour is therefore solid_fraction * r_max^3 / <r^3> (d uniform in
@@ -88,7 +92,7 @@ def g17(v):
     return "%.17g" % v
 
 
-def write_inputs(e, outdir, seed=None, level_start=0.0):
+def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False):
     if e.get("geometry") != "pile" or int(e.get("dimension", 3)) != 3:
         raise SystemExit("lammps_pile.py: only 3-D piles (geometry 'pile', dimension 3)")
     dep = e["deposition"]
@@ -228,20 +232,51 @@ def write_inputs(e, outdir, seed=None, level_start=0.0):
     # fix pour insert a batch at the first step of every run command); the run after an
     # `unfix` needs the setup (pre yes)
     w("variable pre string yes")
-    w("variable chunk loop %d" % nchunks)
-    w("label chunkloop")
-    w("run %d pre ${pre} post no" % steps_chunk)
-    w("variable pre string no")
-    w('if "${stop} == 1" then "jump SELF done"')
-    w('if "${pouring} > 0 && ${inserted} >= %d" then "variable pouring equal 0" '
-      '"print \'POURED all %d at step $(step)\'"' % (count, count))
+    checks = []
+    checks.append('if "${stop} == 1" then "jump SELF done"')
+    checks.append('if "${pouring} > 0 && ${inserted} >= %d" then "variable pouring equal 0" '
+                  '"print \'POURED all %d at step $(step)\'"' % (count, count))
     if level:
-        w('if "${leveldue} == 1 && ${levelled} == 1" then "unfix pour" '
-          '"variable pre string yes" "variable pouring equal 0" "print \'LEVELLED at step $(step): retained ${nmob}, '
-          'was ${lastcount}\'"')
-        w('if "${leveldue} == 1" then "variable lastcount equal ${nmob}"')
-    w("next chunk")
-    w("jump SELF chunkloop")
+        checks.append('if "${leveldue} == 1 && ${levelled} == 1" then "unfix pour" '
+                      '"variable pre string yes" "variable pouring equal 0" '
+                      '"print \'LEVELLED at step $(step): retained ${nmob}, was ${lastcount}\'"')
+        checks.append('if "${leveldue} == 1" then "variable lastcount equal ${nmob}"')
+    if not release_at_rest:
+        w("variable chunk loop %d" % nchunks)
+        w("label chunkloop")
+        w("run %d pre ${pre} post no" % steps_chunk)
+        w("variable pre string no")
+        for c in checks:
+            w(c)
+        w("next chunk")
+        w("jump SELF chunkloop")
+    else:
+        # fix pour's batches fall on steps 1 + k nfreq, nfreq = round(sqrt(2 (hi - lo) / g) / dt)
+        # (vz = 0, rate 0); runs end on those steps too, and the new grains are set at rest
+        nfreq = int(math.sqrt(2.0 * (z1 - z0)) / dt + 0.5)
+        w("# release at rest: fix pour inserts every %d steps (see its 'Particle insertion' line)"
+          % nfreq)
+        w("compute pid all property/atom id")
+        w("compute idmax all reduce max c_pid")
+        w("thermo_style custom step time v_nmob v_inserted v_keper f_win c_idmax cpu")
+        w("thermo_modify lost ignore norm no flush yes")
+        w("variable lastid equal %d" % len(atoms))
+        w("variable isnew atom id>v_lastid")
+        w('variable nextins equal "1 + (floor((step - 1) / %d) + 1) * %d"' % (nfreq, nfreq))
+        w('variable nextchunk equal "(floor(step / %d) + 1) * %d"' % (steps_chunk, steps_chunk))
+        w('variable target equal "(v_pouring > 0) * (v_nextins + v_nextchunk - abs(v_nextins - '
+          'v_nextchunk)) / 2 + (v_pouring == 0) * v_nextchunk"')
+        w('variable atins equal "(v_pouring > 0) && (((step - 1) %% %d) == 0)"' % nfreq)
+        w("label chunkloop")
+        w('if "$(step) >= %d" then "jump SELF timeout"' % (nchunks * steps_chunk))
+        w("run ${target} upto pre ${pre} post no")
+        w("variable pre string no")
+        w('if "${atins} == 1" then "group new variable isnew" "velocity new set 0 0 0" '
+          '"group new delete" "variable lastid equal $(c_idmax)"')
+        for c in checks:
+            w(c)
+        w("jump SELF chunkloop")
+        w("label timeout")
     w('print "NOT STATIC: time limit %s reached at step $(step)"' % g17(max_time))
     w("jump SELF final")
     w("label done")
@@ -264,10 +299,13 @@ def main():
     ap.add_argument("--level-start", type=float, default=0.0,
                     help="no level-off test before this time (default 0: forceline's rule); "
                          "the first count is taken then, the first test one window later")
+    ap.add_argument("--release-at-rest", action="store_true",
+                    help="set each fix pour batch at rest right after its insertion, as forceline "
+                         "releases its fills (fix pour gives the velocity of a fall from the top)")
     a = ap.parse_args()
     with open(a.experiment) as f:
         e = json.load(f)
-    n = write_inputs(e, a.dir, a.seed, a.level_start)
+    n = write_inputs(e, a.dir, a.seed, a.level_start, a.release_at_rest)
     print("wrote %s/in.pile and base.data (%d base spheres)" % (a.dir, n))
 
 
