@@ -20,6 +20,8 @@ const Verb verbs[] = {
      "advance a state (LAMMPS dump or lattice) by N steps under a JSON contact model"},
     {"deposit", forceline::apps::verb_deposit,
      "run one realisation of an experiment to its static state and measure it"},
+    {"measure", forceline::apps::verb_measure,
+     "measure a packing from a LAMMPS dump (fraction, coordination, angle of repose)"},
     {"run", forceline::apps::verb_run,
      "run an ensemble of realisations with checkpoints, resumable after a kill"},
     {"closure", forceline::apps::verb_closure,

@@ -16,7 +16,8 @@
 namespace forceline::apps {
 
 namespace {
-const char* kHelp = R"(usage: forceline deposit EXPERIMENT.json [--realisation K] [--out DUMP] [--threads T]
+const char* kHelp =
+    R"(usage: forceline deposit EXPERIMENT.json [--realisation K] [--out DUMP] [--threads T]
 
 Runs realisation K (default 0; seed derived from the experiment's seed) to its static
 state, prints the progress on long runs, then N, steps, wall time, packing fraction, mean
@@ -49,7 +50,8 @@ int verb_deposit(const Args& args) {
       path = args[a];
     }
   }
-  if (path.empty()) throw std::invalid_argument("missing EXPERIMENT.json (see forceline deposit --help)");
+  if (path.empty())
+    throw std::invalid_argument("missing EXPERIMENT.json (see forceline deposit --help)");
   ensemble::Experiment e = ensemble::read_experiment(path);
   if (threads > 0) e.model.threads = threads;
   ensemble::RealisationRunner runner(e, k);
@@ -65,32 +67,17 @@ int verb_deposit(const Args& args) {
   });
   if (tty) std::fputc('\n', stderr);
   core::Simulation& sim = runner.simulation();
-  sim.evaluate_contacts();
+  const auto report = ensemble::measure_packing(e, sim);
   const auto& p = sim.particles();
-  const bool axisym = e.geometry == "pile" && !e.planar;
-  double extent = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    extent = std::max(extent, axisym ? std::hypot(p.x[i] - e.axis_x, p.y[i] - e.axis_y)
-                                     : std::fabs(p.x[i] - e.axis_x));
-  const auto surface = ensemble::free_surface(p, axisym, e.axis_x, e.axis_y, extent + 1);
-  const double R = e.deletion && e.deletion->radial ? e.deletion->radius : extent;
-  const double base = e.base ? e.base->top : 0.0;
-  double zs = 1e300;
-  for (const auto& s : surface)
-    if (s.coord < 0.3 * R) zs = std::min(zs, s.height);
-  const double phi = ensemble::solid_fraction(p, e.planar, e.axis_x, e.axis_y, 0.3 * R, base + 2, zs - 2);
-  const auto coord = ensemble::coordination(sim);
-  std::printf("%s realisation %lld: %s\n", e.name.c_str(), static_cast<long long>(k), res.message.c_str());
-  std::printf("N retained %lld (inserted %lld, deleted %lld), steps %lld, simulated time %.2f, wall %.1f s\n",
-              static_cast<long long>(res.retained), static_cast<long long>(res.inserted),
-              static_cast<long long>(res.removed), static_cast<long long>(res.steps), res.time, res.wall_seconds);
-  std::printf("%s fraction %.4f (grains with centres within %.1f of the axis, %.1f < z < %.1f)\n",
-              e.planar ? "area" : "solid", phi, 0.3 * R, base + 2, zs - 2);
-  std::printf("coordination %.3f, without rattlers (< 2 contacts, %.1f%%) %.3f\n", coord.mean,
-              100 * coord.rattler_fraction, coord.mean_no_rattlers);
-  if (e.geometry == "pile")
-    std::printf("angle of repose %.2f deg (fit of the free surface over 0.25 R..0.8 R, R = %.1f)\n",
-                ensemble::angle_of_repose(surface, R), R);
+  std::printf("%s realisation %lld: %s\n", e.name.c_str(), static_cast<long long>(k),
+              res.message.c_str());
+  std::printf(
+      "N retained %lld (inserted %lld, deleted %lld), steps %lld, simulated time %.2f, wall %.1f "
+      "s\n",
+      static_cast<long long>(res.retained), static_cast<long long>(res.inserted),
+      static_cast<long long>(res.removed), static_cast<long long>(res.steps), res.time,
+      res.wall_seconds);
+  std::fputs(ensemble::format_packing(e, report).c_str(), stdout);
   std::fputs(sim.timers().table().c_str(), stdout);
   if (!out.empty()) {
     core::write_dump_file(out, p, sim.config().box, sim.step_count());

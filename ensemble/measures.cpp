@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "core/lammps_dump.hpp"
 
 namespace forceline::ensemble {
 
@@ -64,8 +68,10 @@ Coordination coordination(const core::Simulation& sim) {
     if (p.flags[i] & core::kFrozen) continue;
     ++mobile;
     sum += count[i];
-    if (count[i] < 2) ++rattlers;
-    else sum_nr += count[i];
+    if (count[i] < 2)
+      ++rattlers;
+    else
+      sum_nr += count[i];
   }
   if (mobile) {
     c.mean = sum / static_cast<double>(mobile);
@@ -88,6 +94,66 @@ double solid_fraction(const core::Particles& p, bool planar, double ax, double a
   }
   const double volume = planar ? 2 * radius * (z1 - z0) : M_PI * radius * radius * (z1 - z0);
   return v / volume;
+}
+
+PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
+  sim.evaluate_contacts();
+  const auto& p = sim.particles();
+  PackingReport r;
+  r.mobile = sim.mobile_count();
+  r.frozen = p.size() - r.mobile;
+  const bool axisym = e.geometry == "pile" && !e.planar;
+  double extent = 0;  // over every particle, frozen base included
+  for (std::size_t i = 0; i < p.size(); ++i)
+    extent = std::max(extent, axisym ? std::hypot(p.x[i] - e.axis_x, p.y[i] - e.axis_y)
+                                     : std::fabs(p.x[i] - e.axis_x));
+  r.surface = free_surface(p, axisym, e.axis_x, e.axis_y, extent + 1);
+  r.R = e.deletion && e.deletion->radial ? e.deletion->radius : extent;
+  const double base = e.base ? e.base->top : 0.0;
+  double zs = 1e300;
+  for (const auto& s : r.surface)
+    if (s.coord < 0.3 * r.R) zs = std::min(zs, s.height);
+  r.probe_radius = 0.3 * r.R;
+  r.probe_z0 = base + 2;
+  r.probe_z1 = zs - 2;
+  r.solid_fraction =
+      solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius, r.probe_z0, r.probe_z1);
+  r.coordination = coordination(sim);
+  r.has_angle = e.geometry == "pile";
+  if (r.has_angle) r.angle_of_repose = angle_of_repose(r.surface, r.R);
+  return r;
+}
+
+std::string format_packing(const Experiment& e, const PackingReport& r) {
+  char buf[512];
+  std::string out;
+  std::snprintf(buf, sizeof buf,
+                "%s fraction %.4f (grains with centres within %.1f of the axis, %.1f < z < %.1f)\n",
+                e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius, r.probe_z0,
+                r.probe_z1);
+  out += buf;
+  std::snprintf(
+      buf, sizeof buf, "coordination %.3f, without rattlers (< 2 contacts, %.1f%%) %.3f\n",
+      r.coordination.mean, 100 * r.coordination.rattler_fraction, r.coordination.mean_no_rattlers);
+  out += buf;
+  if (r.has_angle) {
+    std::snprintf(
+        buf, sizeof buf,
+        "angle of repose %.2f deg (fit of the free surface over 0.25 R..0.8 R, R = %.1f)\n",
+        r.angle_of_repose, r.R);
+    out += buf;
+  }
+  return out;
+}
+
+core::Simulation simulation_from_dump(const Experiment& e, const std::string& dump,
+                                      const std::vector<int>& frozen_types,
+                                      std::int64_t* timestep) {
+  const auto frames = core::read_dump(dump);
+  if (frames.empty()) throw std::runtime_error(dump + ": no frame in the dump");
+  const auto& f = frames.back();
+  if (timestep) *timestep = f.timestep;
+  return core::Simulation(e.model, core::particles_from_frame(f, dump, frozen_types));
 }
 
 }  // namespace forceline::ensemble

@@ -1,11 +1,15 @@
 #pragma once
 // Scalar measures of a deposited packing: free surface and angle of repose (SPEC section 4),
 // solid fraction in a sampling volume, and the mean coordination number with and without
-// rattlers. They read particles and the contact network only.
+// rattlers. They read particles and the contact network only. PackingReport gathers them
+// as `forceline deposit` and `forceline measure` print them, for a run in memory or a state
+// read from a dump (forceline's or LAMMPS').
+#include <string>
 #include <vector>
 
 #include "core/particles.hpp"
 #include "core/simulation.hpp"
+#include "ensemble/experiment.hpp"
 
 namespace forceline::ensemble {
 
@@ -29,7 +33,7 @@ struct Coordination {
   double mean = 0;              // contacts per mobile particle (grain-grain, frozen, walls)
   double mean_no_rattlers = 0;  // the same with rattlers (fewer than 2 contacts) removed
   double rattler_fraction = 0;
-  std::size_t contacts = 0;     // contacts involving at least one mobile particle
+  std::size_t contacts = 0;  // contacts involving at least one mobile particle
 };
 
 // Needs contacts recorded at the state (Simulation::evaluate_contacts()).
@@ -40,5 +44,34 @@ Coordination coordination(const core::Simulation& sim);
 // |x - axis_x| < radius (2-D), between heights z0 and z1.
 double solid_fraction(const core::Particles& p, bool planar, double axis_x, double axis_y,
                       double radius, double z0, double z1);
+
+// The measures of a packing as one experiment defines them: the solid fraction in a probe
+// (centres within 0.3 R of the axis, from 2 d_p above the base's reference plane to 2 d_p
+// below the lowest point of the free surface inside 0.3 R), the coordination and, for
+// piles, the angle of repose with R the deletion radius (else the packing's extent).
+struct PackingReport {
+  std::size_t mobile = 0, frozen = 0;
+  double solid_fraction = 0;
+  double probe_radius = 0, probe_z0 = 0, probe_z1 = 0;
+  Coordination coordination;
+  bool has_angle = false;  // piles only
+  double angle_of_repose = 0, R = 0;
+  std::vector<SurfacePoint> surface;
+};
+
+// Records the contact network of `sim` at its current state (evaluate_contacts(): no history
+// update) and measures it.
+PackingReport measure_packing(const Experiment& e, core::Simulation& sim);
+
+// The report's lines (fraction, coordination, angle of repose), as both verbs print them.
+std::string format_packing(const Experiment& e, const PackingReport& r);
+
+// A simulation with the experiment's model (box, walls, contact law) around the particles of
+// the last frame of a LAMMPS dump; atoms of `frozen_types` are the frozen bodies. The frame's
+// timestep goes to *timestep when given. No shear history: the tangential forces of the
+// first evaluation are zero, the contact network (overlaps) is exact.
+core::Simulation simulation_from_dump(const Experiment& e, const std::string& dump,
+                                      const std::vector<int>& frozen_types,
+                                      std::int64_t* timestep = nullptr);
 
 }  // namespace forceline::ensemble

@@ -1,0 +1,118 @@
+// forceline measure: the measures `forceline deposit` prints (packing fraction, coordination
+// with and without rattlers, angle of repose), for a state read from a LAMMPS dump, so that
+// a LAMMPS run of the same experiment (scripts/lammps_pile.py) is measured the same way.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apps/verbs.hpp"
+#include "ensemble/experiment.hpp"
+#include "ensemble/measures.hpp"
+
+namespace forceline::apps {
+
+namespace {
+const char* kHelp =
+    R"(usage: forceline measure DUMP --experiment EXPERIMENT.json [--frozen-types T[,T...]]
+                         [--lammps-log LOG]
+
+Reads the last frame of the LAMMPS dump DUMP (forceline's own dumps too), rebuilds the
+experiment's model around its particles (atoms of the frozen types, default 2, are the
+bumpy base and walls), records the contact network and prints N, the packing fraction,
+the mean coordination number with and without rattlers and, for piles, the angle of
+repose, as `forceline deposit` does. With --lammps-log, also the steps and the wall time
+of the run (the sum of LAMMPS' "Loop time" lines).
+)";
+
+std::vector<int> parse_types(const std::string& s) {
+  std::vector<int> t;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    const int v = std::stoi(item, &used);
+    if (used != item.size() || v < 1)
+      throw std::invalid_argument("--frozen-types: bad type '" + item + "'");
+    t.push_back(v);
+  }
+  if (t.empty()) throw std::invalid_argument("--frozen-types needs at least one type");
+  return t;
+}
+
+struct LoopTotals {
+  double seconds = 0;
+  long long steps = 0;
+  int runs = 0;
+};
+
+// "Loop time of T on P procs for N steps with A atoms", one line per run command.
+LoopTotals read_loop_times(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open LAMMPS log");
+  LoopTotals t;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("Loop time of ", 0) != 0) continue;
+    double sec = 0;
+    int procs = 0;
+    long long steps = 0;
+    if (std::sscanf(line.c_str(), "Loop time of %lf on %d procs for %lld steps", &sec, &procs,
+                    &steps) == 3) {
+      t.seconds += sec;
+      t.steps += steps;
+      ++t.runs;
+    }
+  }
+  return t;
+}
+}  // namespace
+
+int verb_measure(const Args& args) {
+  std::string dump, experiment, log;
+  std::vector<int> frozen{2};
+  for (std::size_t a = 0; a < args.size(); ++a) {
+    auto value = [&]() -> const std::string& {
+      if (a + 1 >= args.size()) throw std::invalid_argument("option " + args[a] + " needs a value");
+      return args[++a];
+    };
+    if (args[a] == "--help" || args[a] == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (args[a] == "--experiment") {
+      experiment = value();
+    } else if (args[a] == "--frozen-types") {
+      frozen = parse_types(value());
+    } else if (args[a] == "--lammps-log") {
+      log = value();
+    } else if (args[a][0] == '-') {
+      throw std::invalid_argument("unknown option " + args[a]);
+    } else if (dump.empty()) {
+      dump = args[a];
+    } else {
+      throw std::invalid_argument("one DUMP only (got '" + dump + "' and '" + args[a] + "')");
+    }
+  }
+  if (dump.empty()) throw std::invalid_argument("missing DUMP (see forceline measure --help)");
+  if (experiment.empty()) throw std::invalid_argument("missing --experiment EXPERIMENT.json");
+  const ensemble::Experiment e = ensemble::read_experiment(experiment);
+  std::int64_t step = 0;
+  core::Simulation sim = ensemble::simulation_from_dump(e, dump, frozen, &step);
+  const auto report = ensemble::measure_packing(e, sim);
+  const double ke = report.mobile ? sim.kinetic_energy() / static_cast<double>(report.mobile) : 0.0;
+  std::printf("%s measured with experiment %s (dump step %lld)\n", dump.c_str(), e.name.c_str(),
+              static_cast<long long>(step));
+  std::printf("N retained %zu (frozen %zu), kinetic energy per mobile grain %.3e\n", report.mobile,
+              report.frozen, ke);
+  if (!log.empty()) {
+    const auto t = read_loop_times(log);
+    std::printf("LAMMPS log %s: %d runs, steps %lld, wall %.1f s (sum of Loop times)\n",
+                log.c_str(), t.runs, t.steps, t.seconds);
+  }
+  std::fputs(ensemble::format_packing(e, report).c_str(), stdout);
+  return 0;
+}
+
+}  // namespace forceline::apps

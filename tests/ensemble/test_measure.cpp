@@ -1,0 +1,129 @@
+// `forceline measure`: a packing written as a dump and read back gives the same measures
+// (N, packing fraction, coordination with and without rattlers, angle of repose) as the
+// packing measured in memory, through the library and through the binary.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "core/lammps_dump.hpp"
+#include "ensemble/measures.hpp"
+#include "ensemble_support.hpp"
+
+using namespace forceline;
+
+namespace {
+
+// A small 3-D pile experiment: bumpy disk of radius 5, deletion off its rim.
+nlohmann::json small_pile() {
+  return nlohmann::json::parse(R"({
+    "name": "small_pile", "geometry": "pile", "dimension": 3, "seed": 2,
+    "box": {"lo": [-7, -7, -2], "hi": [7, 7, 14], "periodic": [false, false, false]},
+    "bumpy_base": {"top": 0, "x": [-5, 5], "y": [-5, 5], "disk_radius": 5},
+    "deposition": {"region": {"shape": "cylinder", "centre": [0, 0], "radius": 1.5, "z": [9, 12]},
+                   "solid_fraction": 0.1, "diameter": [0.8, 1.2], "count": 100},
+    "deletion": {"radius": 5, "z_below": -1},
+    "stop": {"max_time": 10}
+  })");
+}
+
+// A cone of grains on a simple cubic lattice of spacing 0.98 (overlaps of 0.02 d_p between
+// neighbours), columns of 5 - r layers, positions and sizes perturbed by irrational amounts
+// so the dump's 17 digits are exercised, plus one free grain with no contact (a rattler).
+core::Particles known_packing(const ensemble::Experiment& e) {
+  std::int64_t id = 1;
+  core::Particles p = ensemble::initial_particles(e, id);
+  const double a = 0.98;
+  int k = 0;
+  for (int ix = -4; ix <= 4; ++ix)
+    for (int iy = -4; iy <= 4; ++iy) {
+      const double x = ix * a, y = iy * a, r = std::hypot(x, y);
+      if (r > 4.2) continue;
+      const int layers = std::max(1, static_cast<int>(std::lround(5 - r)));
+      for (int iz = 0; iz < layers; ++iz, ++k) {
+        const double jitter = 1e-4 * std::sin(1.0 + k);
+        const double rad = 0.5 + 1e-5 * std::cos(2.0 + k);
+        const std::size_t i = p.add(id++, x + jitter, y - jitter, 0.48 + iz * a + jitter, rad,
+                                    8 * rad * rad * rad, 1, 0);
+        p.vx[i] = 1e-7 * std::sin(3.0 + k);
+        p.wz[i] = 1e-7 * std::cos(4.0 + k);
+      }
+    }
+  p.add(id++, 4.4, 0.3, 3.0, 0.45, 8 * 0.45 * 0.45 * 0.45, 1, 0);  // rattler, no contact
+  return p;
+}
+
+void check_same(const ensemble::PackingReport& a, const ensemble::PackingReport& b) {
+  CHECK(a.mobile == b.mobile);
+  CHECK(a.frozen == b.frozen);
+  CHECK(a.coordination.contacts == b.coordination.contacts);
+  // the dump holds every double to 17 digits, which round-trips exactly: equal, not close
+  CHECK(std::memcmp(&a.solid_fraction, &b.solid_fraction, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.coordination.mean, &b.coordination.mean, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.coordination.mean_no_rattlers, &b.coordination.mean_no_rattlers,
+                    sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.coordination.rattler_fraction, &b.coordination.rattler_fraction,
+                    sizeof(double)) == 0);
+  CHECK(a.has_angle == b.has_angle);
+  CHECK(std::memcmp(&a.angle_of_repose, &b.angle_of_repose, sizeof(double)) == 0);
+  CHECK(a.probe_z1 == b.probe_z1);
+}
+
+}  // namespace
+
+TEST_CASE("a packing read from a dump measures the same as in memory") {
+  const std::string dir = test::scratch("measure");
+  const std::string exp_path = test::write_json(dir + "/small_pile.json", small_pile());
+  const ensemble::Experiment e = ensemble::read_experiment(exp_path);
+  core::Particles p = known_packing(e);
+  std::int64_t first_id = 1;
+  const std::size_t frozen = ensemble::initial_particles(e, first_id).size();
+  core::Simulation mem(e.model, p);
+  const auto a = ensemble::measure_packing(e, mem);
+
+  // the packing is what it was built to be: a cone with one rattler
+  CHECK(a.frozen == frozen);
+  CHECK(a.mobile == p.size() - frozen);
+  CHECK(a.coordination.mean > 3);
+  CHECK(a.coordination.rattler_fraction > 0);
+  CHECK(a.coordination.mean_no_rattlers > a.coordination.mean);
+  // the cone's columns fall by one layer per 0.98 d_p in r, but binning and the highest-top
+  // rule make the fitted slope rough: only its size is checked
+  CHECK(a.angle_of_repose > 25);
+  CHECK(a.angle_of_repose < 60);
+  CHECK(a.solid_fraction > 0.3);
+
+  const std::string dump = dir + "/packing.dump";
+  core::write_dump_file(dump, p, e.model.box, 1234);
+  std::int64_t step = 0;
+  core::Simulation back = ensemble::simulation_from_dump(e, dump, {2}, &step);
+  CHECK(step == 1234);
+  const auto b = ensemble::measure_packing(e, back);
+  check_same(a, b);
+  CHECK(ensemble::format_packing(e, a) == ensemble::format_packing(e, b));
+
+  SUBCASE("without the frozen type the base counts as grains") {
+    core::Simulation all_mobile = ensemble::simulation_from_dump(e, dump, {7});
+    const auto c = ensemble::measure_packing(e, all_mobile);
+    CHECK(c.frozen == 0);
+    CHECK(c.mobile == p.size());
+  }
+
+  SUBCASE("the forceline measure verb prints the same lines") {
+    if (!std::filesystem::exists(test::forceline_binary())) {
+      MESSAGE("skipped: " << test::forceline_binary() << " not built");
+      return;
+    }
+    const std::string log = dir + "/measure.log";
+    const int rc = test::wait_exit(
+        test::spawn({"measure", dump, "--experiment", exp_path, "--frozen-types", "2"}, log));
+    const std::string out = test::read_text(log);
+    INFO(out);
+    CHECK(rc == 0);
+    CHECK(out.find(ensemble::format_packing(e, a)) != std::string::npos);
+    CHECK(out.find("N retained " + std::to_string(a.mobile) + " (frozen " + std::to_string(frozen) +
+                   ")") != std::string::npos);
+    CHECK(out.find("(dump step 1234)") != std::string::npos);
+  }
+}
