@@ -1,0 +1,84 @@
+#include "ensemble/reducers/network.hpp"
+
+namespace forceline::ensemble::reducers {
+
+double ContactNetwork::weight() const {
+  double w = 0;
+  for (std::size_t i = 0; i < particles(); ++i)
+    if (!frozen[i]) w += mass[i] * gravity;
+  return w;
+}
+
+ContactNetwork from_simulation(const core::Simulation& sim) {
+  const auto& p = sim.particles();
+  ContactNetwork n;
+  n.id = p.id;
+  n.x = p.x;
+  n.y = p.y;
+  n.z = p.z;
+  n.radius = p.radius;
+  n.mass = p.mass;
+  n.fz = p.fz;
+  n.frozen.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) n.frozen[i] = (p.flags[i] & core::kFrozen) ? 1 : 0;
+  n.gravity = -sim.config().gravity[2];
+  bool planar = p.size() > 0;
+  for (auto f : p.flags) planar = planar && (f & core::kPlanar);
+  n.planar = planar;
+  for (const auto& w : sim.config().walls) n.wall_names.push_back(w.name);
+  for (const auto& c : sim.contacts()) {
+    n.a.push_back(c.i);
+    n.b.push_back(c.j);
+    n.wall.push_back(c.wall);
+    n.nx.push_back(c.nx);
+    n.ny.push_back(c.ny);
+    n.nz.push_back(c.nz);
+    n.fnx.push_back(c.fnx);
+    n.fny.push_back(c.fny);
+    n.fnz.push_back(c.fnz);
+    n.ftx.push_back(c.ftx);
+    n.fty.push_back(c.fty);
+    n.ftz.push_back(c.ftz);
+  }
+  return n;
+}
+
+bool partner_below(const ContactNetwork& n, std::size_t k, std::size_t p) {
+  const auto a = static_cast<std::size_t>(n.a[k]);
+  if (n.b[k] < 0) return p == a && n.nz[k] > 0;  // wall: contact point below a's centre
+  const auto b = static_cast<std::size_t>(n.b[k]);
+  const std::size_t q = p == a ? b : a;
+  return n.z[q] < n.z[p];
+}
+
+void force_on(const ContactNetwork& n, std::size_t k, std::size_t p, ForceChoice which,
+              double f[3]) {
+  const double s = p == static_cast<std::size_t>(n.a[k]) ? 1.0 : -1.0;
+  f[0] = s * n.fnx[k];
+  f[1] = s * n.fny[k];
+  f[2] = s * n.fnz[k];
+  if (which == ForceChoice::total) {
+    f[0] += s * n.ftx[k];
+    f[1] += s * n.fty[k];
+    f[2] += s * n.ftz[k];
+  }
+}
+
+Incidence incidence(const ContactNetwork& n) {
+  Incidence inc;
+  inc.offsets.assign(n.particles() + 1, 0);
+  for (std::size_t k = 0; k < n.contacts(); ++k) {
+    ++inc.offsets[static_cast<std::size_t>(n.a[k]) + 1];
+    if (n.b[k] >= 0) ++inc.offsets[static_cast<std::size_t>(n.b[k]) + 1];
+  }
+  for (std::size_t i = 0; i < n.particles(); ++i) inc.offsets[i + 1] += inc.offsets[i];
+  inc.contacts.resize(static_cast<std::size_t>(inc.offsets.back()));
+  std::vector<std::int32_t> fill(inc.offsets.begin(), inc.offsets.end() - 1);
+  for (std::size_t k = 0; k < n.contacts(); ++k) {
+    inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.a[k])]++)] = static_cast<std::int32_t>(k);
+    if (n.b[k] >= 0) inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.b[k])]++)] = static_cast<std::int32_t>(k);
+  }
+  return inc;
+}
+
+}  // namespace forceline::ensemble::reducers

@@ -1,0 +1,200 @@
+// Biased random walks on hand-made contact networks with known answers (SPEC section 5).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "ensemble/reducers/drift.hpp"
+#include "ensemble/reducers/random_walks.hpp"
+
+using namespace forceline::ensemble::reducers;
+
+namespace {
+
+struct Builder {
+  ContactNetwork n;
+  int particle(double x, double z, double m = 1.0, bool frozen = false) {
+    n.id.push_back(static_cast<std::int64_t>(n.x.size()) + 1);
+    n.x.push_back(x);
+    n.y.push_back(0);
+    n.z.push_back(z);
+    n.radius.push_back(0.5);
+    n.mass.push_back(m);
+    n.fz.push_back(0);
+    n.frozen.push_back(frozen ? 1 : 0);
+    return static_cast<int>(n.x.size()) - 1;
+  }
+  // a compressive contact of normal force magnitude f between a (above) and b (or a wall)
+  void contact(int a, int b, double f, int wall = -1) {
+    double nx = 0, nz = 1;
+    if (b >= 0) {
+      const double dx = n.x[a] - n.x[b], dz = n.z[a] - n.z[b], d = std::hypot(dx, dz);
+      nx = dx / d;
+      nz = dz / d;
+    }
+    n.a.push_back(a);
+    n.b.push_back(b);
+    n.wall.push_back(wall);
+    n.nx.push_back(nx);
+    n.ny.push_back(0);
+    n.nz.push_back(nz);
+    n.fnx.push_back(f * nx);
+    n.fny.push_back(0);
+    n.fnz.push_back(f * nz);
+    n.ftx.push_back(0);
+    n.fty.push_back(0);
+    n.ftz.push_back(0);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a vertical column sends all its load straight down") {
+  Builder b;
+  const int base = b.particle(0, 0, 1, true);
+  int below = base;
+  for (int k = 1; k <= 10; ++k) {
+    const int p = b.particle(0, k, 1.0 + 0.1 * k);
+    b.contact(p, below, 5.0);
+    below = p;
+  }
+  const auto g = build_walk_graph(b.n, {});
+  const auto s = exact_sweep(b.n, g);
+  CHECK(s.frozen_load == doctest::Approx(b.n.weight()).epsilon(1e-14));
+  CHECK(s.stranded == 0);
+  // the contact under particle k carries the weight of k and everything above it
+  double above = 0;
+  for (int k = 10; k >= 1; --k) {
+    above += 1.0 + 0.1 * k;
+    CHECK(s.carried[static_cast<std::size_t>(k - 1)] == doctest::Approx(above).epsilon(1e-14));
+  }
+}
+
+TEST_CASE("a symmetric binary tree splits the load equally") {
+  Builder b;
+  // levels 0 (top, 1 node) .. 4 (16 frozen leaves); node j of level l at x = (j + 0.5) 2^(4-l)
+  std::vector<std::vector<int>> level(5);
+  for (int l = 0; l <= 4; ++l)
+    for (int j = 0; j < (1 << l); ++j)
+      level[static_cast<std::size_t>(l)].push_back(b.particle((j + 0.5) * (1 << (4 - l)), 4 - l, 1.0, l == 4));
+  for (int l = 0; l < 4; ++l)
+    for (int j = 0; j < (1 << l); ++j) {
+      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)], level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j)], 2.0);
+      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)], level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j + 1)], 2.0);
+    }
+  const auto s = exact_sweep(b.n, build_walk_graph(b.n, {}));
+  // each leaf receives 1/16 of the top's weight + 1/8 of level 1 + 1/4 level 2 + 1/2 level 3
+  const double leaf = 1.0 / 16 + 2.0 / 16 + 4.0 / 16 + 8.0 / 16;
+  for (int leafj : level[4]) CHECK(s.load[static_cast<std::size_t>(leafj)] == doctest::Approx(leaf).epsilon(1e-14));
+  CHECK(s.conservation_error() == doctest::Approx(0.0).epsilon(1e-14));
+}
+
+namespace {
+
+// A random layered network: 8 layers of 6 nodes, each mobile node resting on 1-3 random
+// nodes of the layer below with random forces; a floor wall under the bottom layer, and a
+// node with nothing below (stranded) in layer 3.
+Builder random_network(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Builder b;
+  std::vector<std::vector<int>> layer(8);
+  for (int l = 0; l < 8; ++l)
+    for (int j = 0; j < 6; ++j)
+      layer[static_cast<std::size_t>(l)].push_back(b.particle(j + 0.3 * u(rng), l + 0.2 * u(rng), 0.5 + u(rng), false));
+  for (int l = 1; l < 8; ++l)
+    for (int j = 0; j < 6; ++j) {
+      const int p = layer[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)];
+      if (l == 3 && j == 2) continue;  // stranded
+      const int nb = 1 + static_cast<int>(u(rng) * 3);
+      for (int q = 0; q < nb; ++q)
+        b.contact(p, layer[static_cast<std::size_t>(l - 1)][static_cast<std::size_t>(u(rng) * 6)], 0.1 + u(rng));
+    }
+  for (int j = 0; j < 6; ++j) b.contact(layer[0][static_cast<std::size_t>(j)], -1, 1.0, 0);
+  b.n.wall_names = {"floor"};
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("boundary loads plus stranded load equal the total weight to 1e-12") {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    Builder b = random_network(seed);
+    const auto s = exact_sweep(b.n, build_walk_graph(b.n, {}));
+    CHECK(s.stranded_particles >= 1);
+    CHECK(s.stranded > 0);
+    CHECK(std::fabs(s.conservation_error()) < 1e-12);
+  }
+}
+
+TEST_CASE("the exact sweep and 1e5 Monte-Carlo walks agree within their statistical error") {
+  Builder b = random_network(7);
+  const auto g = build_walk_graph(b.n, {});
+  const auto exact = exact_sweep(b.n, g);
+  std::vector<std::int32_t> starts;
+  for (std::size_t i = 0; i < b.n.particles(); ++i) starts.push_back(static_cast<std::int32_t>(i));
+  const int per = 2100;  // 48 starts x 2100 = 1.0e5 walks
+  const auto w = monte_carlo_walks(b.n, g, starts, per, 99);
+  // estimate F per contact: each walk carries w_start / per along every contact it takes
+  std::vector<double> F(b.n.contacts(), 0.0), F2(b.n.contacts(), 0.0);
+  for (std::size_t k = 0; k < w.walks(); ++k) {
+    const double share = g.weight[static_cast<std::size_t>(w.start[k])] / per;
+    for (auto v = w.offsets[k] + 1; v < w.offsets[k + 1]; ++v) {
+      F[static_cast<std::size_t>(w.contact[static_cast<std::size_t>(v)])] += share;
+      F2[static_cast<std::size_t>(w.contact[static_cast<std::size_t>(v)])] += share * share * per;
+    }
+  }
+  int checked = 0;
+  double worst = 0;
+  for (std::size_t c = 0; c < F.size(); ++c) {
+    if (exact.carried[c] == 0) continue;
+    // per-start indicator variance bounded by sum over starts of w^2/per: use 5 sigma of
+    // the binomial error of the estimate
+    const double sigma = std::sqrt(F2[c] / per) + 1e-12;
+    worst = std::max(worst, std::fabs(F[c] - exact.carried[c]) / sigma);
+    CHECK(std::fabs(F[c] - exact.carried[c]) < 5 * sigma);
+    ++checked;
+  }
+  MESSAGE(checked << " contacts compared; worst deviation " << worst << " sigma");
+  CHECK(checked > 60);
+}
+
+TEST_CASE("a lattice with a prescribed bias has the analytic drift and diffusivity") {
+  // nodes (i, k) at x = i, z = -k; each rests on (i-1, k+1) with force 1-p and (i+1, k+1)
+  // with force p: every step dz = 1, dx = +1 w.p. p, -1 otherwise, so
+  // u = 2p - 1 and D = Var(dx) / 2 = 2 p (1 - p)
+  const double p = 0.7;
+  const int K = 60, W = 2 * K + 3;
+  Builder b;
+  std::vector<int> node(static_cast<std::size_t>(W * (K + 1)));
+  for (int k = 0; k <= K; ++k)
+    for (int i = 0; i < W; ++i)
+      node[static_cast<std::size_t>(k * W + i)] = b.particle(i - K - 1, -k, 1.0, k == K);
+  for (int k = 0; k < K; ++k)
+    for (int i = 1; i + 1 < W; ++i) {
+      const int a = node[static_cast<std::size_t>(k * W + i)];
+      b.contact(a, node[static_cast<std::size_t>((k + 1) * W + i - 1)], 1 - p);
+      b.contact(a, node[static_cast<std::size_t>((k + 1) * W + i + 1)], p);
+    }
+  const auto g = build_walk_graph(b.n, {});
+  const std::vector<std::int32_t> starts = {node[static_cast<std::size_t>(K + 1)]};  // centre of the top row
+  const int per = 20000;
+  const auto w = monte_carlo_walks(b.n, g, starts, per, 5);
+  BinGrid grid;
+  grid.c0 = -K - 1.5;
+  grid.dc = 2 * K + 3;
+  grid.nc = 1;
+  grid.z0 = -K - 1;
+  grid.dz = K + 2;
+  grid.nz = 1;
+  DriftField drift(grid);
+  drift.add(w);
+  const double u = drift.u()[0];
+  // 1.2e6 steps: the standard error of u is sqrt(4p(1-p)/1.2e6) = 8e-4
+  CHECK(u == doctest::Approx(2 * p - 1).epsilon(0.01));
+  const auto d = diffusivity(w, per, 1.0, 40, 5, 40);
+  MESSAGE("u = " << u << " (exact " << 2 * p - 1 << "), D = " << d.D_x << " (exact " << 2 * p * (1 - p) << ")");
+  // the variance at depth 40 from 2e4 walks has a relative error sqrt(2/2e4) = 1%
+  CHECK(d.D_x == doctest::Approx(2 * p * (1 - p)).epsilon(0.03));
+  CHECK(d.D_y == 0.0);
+}
