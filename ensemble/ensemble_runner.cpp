@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "ensemble/json_reader.hpp"
 #include "ensemble/measures.hpp"
@@ -282,6 +283,11 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
                         std::to_string(e.model.threads) +
                         " would not continue bitwise (pass --threads-per-realisation " +
                         std::to_string(c.provenance.threads) + ")");
+      // a damaged protocol state must not index past the experiment's stages
+      if (c.progress.stage < 0 || c.progress.stage > static_cast<int>(e.lifts.size()) ||
+          (c.progress.lifting && c.progress.stage < 1))
+        throw h5::Error(ckpt_path + ": /progress: stage " + std::to_string(c.progress.stage) +
+                        " does not exist in the experiment");
       core::Simulation sim(e.model, std::move(c.particles), c.dynamic);
       core::Depositor dep(e.deposition, prov.seed);
       dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id,
@@ -319,6 +325,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   auto last_ckpt_wall = t0;
   bool first_check = resumed;  // that check point is the checkpoint itself
   bool stopped = false;
+  auto last_display = Clock::time_point{};
 
   auto on_check = [&](const RealisationRunner& r) {
     const core::Simulation& sim = r.simulation();
@@ -356,7 +363,10 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
       last_ckpt_wall = Clock::now();
     }
     if (stop) stopped = true;
-    cx.display.update(k, r.status_line());
+    if (stop || seconds_since(last_display) >= 0.2) {  // status_line() formats: not every check
+      cx.display.update(k, r.status_line());
+      last_display = Clock::now();
+    }
     return !stop;
   };
 
@@ -546,7 +556,7 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
   Experiment e = read_experiment(source);
 
   // the folder belongs to one experiment and one thread count per realisation
-  nlohmann::json ensemble_meta;
+  nlohmann::json ensemble_meta = nlohmann::json::object();
   if (fs::exists(copy)) {
     const nlohmann::json held = load_json_file(copy.string());
     if (held != e.source)
@@ -614,7 +624,6 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
   const int concurrent =
       std::max(1, std::min<int>(total / std::max(1, threads_per),
                                 static_cast<int>(std::max<std::size_t>(1, todo.size()))));
-  if (threads_per > 1) omp_set_max_active_levels(2);
   const bool tty =
       o.progress_mode < 0 ? (o.progress && isatty(fileno(o.progress))) : o.progress_mode == 1;
   Display display(o.progress ? o.progress : stderr, tty, o.log_interval, e.name, todo.size(),
@@ -624,22 +633,35 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
       display.event(oc.index, "FAILED: " + oc.message);
   const Context cx{e, o, display};
 
-#pragma omp parallel for schedule(dynamic, 1) num_threads(concurrent)
-  for (std::size_t t = 0; t < todo.size(); ++t) {
-    auto& oc = outcomes[static_cast<std::size_t>(todo[t])];
-    if (o.stop && o.stop->load()) {
-      oc.status = RealisationOutcome::Status::interrupted;
-      oc.message = "not started (interrupted)";
-      continue;
+  // Workers take the next realisation in index order (a dynamic schedule). They are plain
+  // threads, not an outer OpenMP team: each one is then an initial thread with its own
+  // OpenMP pool for the realisation's P threads, where nested OpenMP teams would be
+  // recreated at every parallel region of every step.
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t t; (t = next.fetch_add(1)) < todo.size();) {
+      auto& oc = outcomes[static_cast<std::size_t>(todo[t])];
+      if (o.stop && o.stop->load()) {
+        oc.status = RealisationOutcome::Status::interrupted;
+        oc.message = "not started (interrupted)";
+        continue;
+      }
+      try {
+        oc = run_one(cx, oc.index);
+      } catch (const std::exception& err) {
+        oc.status = RealisationOutcome::Status::failed;
+        oc.message = err.what();
+        display.event(oc.index, std::string("FAILED: ") + err.what(), true);
+      } catch (...) {
+        oc.status = RealisationOutcome::Status::failed;
+        oc.message = "unknown error";
+      }
     }
-    try {
-      oc = run_one(cx, oc.index);
-    } catch (const std::exception& err) {
-      oc.status = RealisationOutcome::Status::failed;
-      oc.message = err.what();
-      display.event(oc.index, std::string("FAILED: ") + err.what(), true);
-    }
-  }
+  };
+  std::vector<std::thread> workers;
+  for (int w = 1; w < concurrent; ++w) workers.emplace_back(worker);
+  worker();
+  for (auto& w : workers) w.join();
   display.finish();
 
   for (const auto& oc : outcomes) {

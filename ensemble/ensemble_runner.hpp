@@ -1,5 +1,6 @@
 #pragma once
-// An ensemble: N independent realisations of one experiment, scheduled over OpenMP threads,
+// An ensemble: N independent realisations of one experiment, scheduled over worker threads
+// (each realisation runs its own OpenMP team of threads_per_realisation),
 // each kept safe on disk in DIR/realisation_KKKKK/ (checkpoint.h5 while it runs, state.h5 +
 // state.xdmf when it is done, snapshot_SSSS.h5 during deposition). Rerunning the same
 // command resumes: finished realisations are skipped, unfinished ones continue bitwise from

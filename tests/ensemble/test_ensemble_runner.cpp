@@ -270,9 +270,7 @@ TEST_CASE(
                   f.path().string());
 }
 
-TEST_CASE(
-    "a truncated and a byte-flipped checkpoint are reported by name; the other realisations "
-    "finish") {
+TEST_CASE("corrupt checkpoints (truncated, a flipped payload byte) are named, the others finish") {
   const std::string base = test::scratch("ens_corrupt");
   const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
   const std::string out = base + "/out";
@@ -379,4 +377,52 @@ TEST_CASE("snapshots during deposition at the requested times leave the run undi
   CHECK(!fs::exists(dir + "/snapshot_0003.h5"));
   // the final state equals the reference's (the experiment JSON differs only by "snapshots")
   test::check_same_state(state_of(reference(), 0), state_of(base + "/out", 0));
+}
+
+TEST_CASE("two threads per realisation: interrupted and resumed bitwise, another count refused") {
+  const std::string base = test::scratch("ens_two_threads_each");
+  // 30 grains are too few to keep two threads busy (a barrier per step costs more than the
+  // work on a loaded machine), so the run stops at t = 4: stored as not static
+  auto j = test::tiny_box();
+  j["stop"]["max_time"] = 4.0;
+  const std::string exp = test::write_json(base + "/tiny_box.json", j);
+  auto o = options(exp, base + "/straight", 2);
+  o.realisations = 1;
+  o.threads_per_realisation = 2;
+  const auto straight = run(o);
+  REQUIRE(straight.not_static == 1);
+  // the same, stopped at its first checkpoint (t = 1, still depositing) and resumed
+  const std::string out = base + "/resumed";
+  {
+    std::atomic<bool> stop{false};
+    std::thread watcher([&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      while (!stop && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+        if (fs::exists(checkpoint_of(out, 0))) stop = true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+    auto a = options(exp, out, 2);
+    a.realisations = 1;
+    a.threads_per_realisation = 2;
+    a.checkpoint_every = 1.0;  // the first at t = 1, mid-deposition
+    a.stop = &stop;
+    const auto rep = run(a);
+    watcher.join();
+    REQUIRE(rep.interrupted == 1);
+  }
+  const auto c = ensemble::read_checkpoint(checkpoint_of(out, 0));
+  CHECK(c.provenance.threads == 2);
+  CHECK(c.dynamic.step > 0);
+  // bitwise results hold for a fixed thread count, so a resume with 1 is refused
+  auto one = options(exp, out, 1);
+  one.realisations = 1;
+  CHECK_THROWS_WITH(run(one), doctest::Contains("--threads-per-realisation 2"));
+  auto two = options(exp, out, 2);
+  two.realisations = 1;
+  two.threads_per_realisation = 2;
+  const auto rep = run(two);
+  CHECK(rep.not_static == 1);
+  CHECK(c.depositor.inserted < test::kTinyCount);
+  test::check_same_state(state_of(base + "/straight", 0), state_of(out, 0));
 }
