@@ -406,6 +406,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   q.coordination_no_rattlers = z.mean_no_rattlers;
   q.rattler_fraction = z.rattler_fraction;
   q.contacts = static_cast<std::int64_t>(z.contacts);
+  q.phase_timers = sim.timers().table();
   write_state(state_path, s);
   write_xdmf((dir / "state.xdmf").string(), state_path, s);
   std::error_code ec;

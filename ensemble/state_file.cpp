@@ -309,6 +309,7 @@ void write_state(const std::string& path, const ParticleState& s) {
       r.set_attribute("coordination_no_rattlers", q.coordination_no_rattlers);
       r.set_attribute("rattler_fraction", q.rattler_fraction);
       r.set_attribute("contacts", q.contacts);
+      r.set_attribute("phase_timers", q.phase_timers);
     }
     write_particles(root.create_group("particles"), s.particles, false);
     {
@@ -380,6 +381,7 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
     q.coordination_no_rattlers = r.number_attribute("coordination_no_rattlers");
     q.rattler_fraction = r.number_attribute("rattler_fraction");
     q.contacts = r.integer_attribute("contacts");
+    q.phase_timers = r.string_attribute("phase_timers");
   }
   if (!payload) return s;
   s.particles = read_particles(root.group("particles"), false);

@@ -42,6 +42,7 @@ struct RunRecord {
   double packing_fraction = 0;  // solid (2-D: area) fraction in a probe volume, see FORMATS.md
   double coordination = 0, coordination_no_rattlers = 0, rattler_fraction = 0;
   std::int64_t contacts = 0;
+  std::string phase_timers;  // time per phase of a step (the last process's share), as a table
 };
 
 // Particles and contact network at one instant: a final static state ("state") or a
