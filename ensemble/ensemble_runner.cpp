@@ -152,29 +152,6 @@ class Display {
   Clock::time_point last_draw_{};
 };
 
-// ---- measures of a final state -----------------------------------------------------------
-
-// Packing fraction in a probe as `forceline deposit` measures it: grains with centres within
-// 0.3 R of the axis (a strip in 2-D), from 2 d_p above the base to 2 d_p below the free
-// surface there. NaN when the packing is too shallow for the probe.
-double packing_fraction(const Experiment& e, const core::Particles& p) {
-  const bool axisym = (e.geometry == "pile" || e.geometry == "cylindrical_silo") && !e.planar;
-  double extent = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!(p.flags[i] & core::kFrozen))
-      extent = std::max(extent, axisym ? std::hypot(p.x[i] - e.axis_x, p.y[i] - e.axis_y)
-                                       : std::fabs(p.x[i] - e.axis_x));
-  if (extent <= 0) return std::numeric_limits<double>::quiet_NaN();
-  const auto surface = free_surface(p, axisym, e.axis_x, e.axis_y, extent + 1);
-  const double R = e.deletion && e.deletion->radial ? e.deletion->radius : extent;
-  const double base = e.base ? e.base->top : 0.0;
-  double zs = std::numeric_limits<double>::infinity();
-  for (const auto& s : surface)
-    if (s.coord < 0.3 * R) zs = std::min(zs, s.height);
-  if (!(zs - 2 > base + 2)) return std::numeric_limits<double>::quiet_NaN();
-  return solid_fraction(p, e.planar, e.axis_x, e.axis_y, 0.3 * R, base + 2, zs - 2);
-}
-
 std::string json_difference(const nlohmann::json& a, const nlohmann::json& b) {
   const auto d = nlohmann::json::diff(a, b);
   if (d.empty()) return "";
@@ -389,7 +366,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   }
 
   core::Simulation& sim = runner->simulation();
-  sim.evaluate_contacts();
+  const PackingReport m = measure_packing(e, sim);  // records the contact network too
   ParticleState s = capture_state(sim, e.planar);
   s.provenance = prov;
   s.is_static = res.is_static;
@@ -400,12 +377,14 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   q.retained = res.retained;
   q.steps = res.steps;
   q.wall_seconds = wall_before + seconds_since(t0);
-  q.packing_fraction = packing_fraction(e, sim.particles());
-  const Coordination z = coordination(sim);
-  q.coordination = z.mean;
-  q.coordination_no_rattlers = z.mean_no_rattlers;
-  q.rattler_fraction = z.rattler_fraction;
-  q.contacts = static_cast<std::int64_t>(z.contacts);
+  // the measures of `forceline deposit`; NaN where the packing is too shallow for the probe
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  q.packing_fraction = m.probe_z1 > m.probe_z0 ? m.solid_fraction : nan;
+  q.angle_of_repose = m.has_angle ? m.angle_of_repose : nan;
+  q.coordination = m.coordination.mean;
+  q.coordination_no_rattlers = m.coordination.mean_no_rattlers;
+  q.rattler_fraction = m.coordination.rattler_fraction;
+  q.contacts = static_cast<std::int64_t>(m.coordination.contacts);
   q.phase_timers = sim.timers().table();
   write_state(state_path, s);
   write_xdmf((dir / "state.xdmf").string(), state_path, s);
@@ -472,6 +451,7 @@ nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64
                     {"removed", q.removed},
                     {"contacts", q.contacts},
                     {"packing_fraction", num(q.packing_fraction)},
+                    {"angle_of_repose", num(q.angle_of_repose)},
                     {"coordination", q.coordination},
                     {"coordination_no_rattlers", q.coordination_no_rattlers},
                     {"rattler_fraction", q.rattler_fraction}});

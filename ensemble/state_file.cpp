@@ -305,6 +305,7 @@ void write_state(const std::string& path, const ParticleState& s) {
       r.set_attribute("steps", q.steps);
       r.set_attribute("wall_seconds", q.wall_seconds);
       r.set_attribute("packing_fraction", q.packing_fraction);
+      r.set_attribute("angle_of_repose", q.angle_of_repose);
       r.set_attribute("coordination", q.coordination);
       r.set_attribute("coordination_no_rattlers", q.coordination_no_rattlers);
       r.set_attribute("rattler_fraction", q.rattler_fraction);
@@ -377,6 +378,7 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
     q.steps = r.integer_attribute("steps");
     q.wall_seconds = r.number_attribute("wall_seconds");
     q.packing_fraction = r.number_attribute("packing_fraction");
+    q.angle_of_repose = r.number_attribute("angle_of_repose");
     q.coordination = r.number_attribute("coordination");
     q.coordination_no_rattlers = r.number_attribute("coordination_no_rattlers");
     q.rattler_fraction = r.number_attribute("rattler_fraction");

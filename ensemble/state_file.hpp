@@ -40,6 +40,7 @@ struct RunRecord {
   std::int64_t inserted = 0, removed = 0, retained = 0, steps = 0;
   double wall_seconds = 0;      // summed over every process that worked on it
   double packing_fraction = 0;  // solid (2-D: area) fraction in a probe volume, see FORMATS.md
+  double angle_of_repose = 0;   // degrees, piles only (NaN otherwise)
   double coordination = 0, coordination_no_rattlers = 0, rattler_fraction = 0;
   std::int64_t contacts = 0;
   std::string phase_timers;  // time per phase of a step (the last process's share), as a table
