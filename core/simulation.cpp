@@ -612,20 +612,14 @@ void Simulation::evaluate_contacts() {
     ScopedPhase sp(timers_, Phase::neighbor);
     rebuild();
   }
-  // evaluate on copies of the history and forces so that a run going on is not disturbed
+  // the history is evaluated on a copy (the Coulomb rescale would change it); the particle
+  // forces are those of this evaluation, so that contacts and residual accelerations agree
   NeighborRows saved = nlist_.rows();
   std::vector<WallHistory> saved_walls = wall_hist_;
-  std::vector<double> f[6] = {p_.fx, p_.fy, p_.fz, p_.tx, p_.ty, p_.tz};
-  const auto saved_wall_force = wall_force_;
   record_ = true;
   compute_forces(false);
   nlist_.rows() = std::move(saved);
   wall_hist_ = std::move(saved_walls);
-  if (setup_done_) {
-    p_.fx.swap(f[0]); p_.fy.swap(f[1]); p_.fz.swap(f[2]);
-    p_.tx.swap(f[3]); p_.ty.swap(f[4]); p_.tz.swap(f[5]);
-    wall_force_ = saved_wall_force;
-  }
 }
 
 double Simulation::kinetic_energy() const {

@@ -102,7 +102,8 @@ class Simulation {
   void record_contacts_next() { record_ = true; }
   const std::vector<Contact>& contacts() const { return contacts_; }
   // Evaluates forces now (no history update) and records the network: for a state read
-  // from a file or at the end of a run.
+  // from a file or at the end of a run. The particle forces become those of this
+  // evaluation (consistent with the contacts); the shear history is left untouched.
   void evaluate_contacts();
 
   // Checkpoints: the state beyond the particles, and a simulation continued from it.

@@ -1,0 +1,77 @@
+#pragma once
+// Binned fields of one static state, merged over an ensemble by exact sums (paper section
+// 2.1, SPEC section 5): force lines (the unit vector of the force each particle exerts on its
+// contacts below, normal part by default), random-walk lines (sum_j n_ij F_ij / sum_j F_ij,
+// n_ij from i to j), coarse-grained stress (compression positive, symmetric part of
+// (1/V) sum f (x) l over contacts whose contact point is in the bin), fabric (contact-normal
+// tensor) and coordination. Toroidal bins rotate every vector into the local (e_r, e_z)
+// frame before averaging. Lateral component "c" is x - axis_x (Cartesian) or r.
+#include <vector>
+
+#include "ensemble/reducers/bins.hpp"
+#include "ensemble/reducers/network.hpp"
+#include "ensemble/reducers/random_walks.hpp"
+
+namespace forceline::ensemble::reducers {
+
+struct Fields {
+  BinGrid grid;
+  // per bin sums
+  std::vector<double> line_c, line_z, line_n;     // force-line unit vectors and their count
+  std::vector<double> rw_c, rw_z, rw_n;           // random-walk-line unit vectors
+  std::vector<double> s_cc, s_cz, s_zz;           // stress sums (divided by the bin volume)
+  std::vector<double> fab_cc, fab_cz, fab_zz, contacts;
+  std::vector<double> particles, particle_contacts;  // for the coordination per bin
+  int states = 0;
+
+  explicit Fields(const BinGrid& g);
+  void add(const ContactNetwork& n, const SweepResult& sweep, const WalkGraph& g,
+           const NetworkOptions& opt);
+  void merge(const Fields& o);
+  double bin_volume(int i, int k, bool planar) const;
+
+  // Mean direction per bin (sum / count; NaN where empty) for a field's sums.
+  static std::vector<double> mean(const std::vector<double>& sum, const std::vector<double>& count);
+};
+
+// Traces a line tangent to the field (c, z components, bilinear interpolation between bin
+// centres) from a seed, by RK4 with step h (d_p) along the unit direction, oriented
+// downwards; stops where the field is undefined, leaves the grid, or after max_steps.
+std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::vector<double>& vc,
+                                                  const std::vector<double>& vz, double c0,
+                                                  double z0, double h = 0.25,
+                                                  int max_steps = 20000);
+
+// Boundary tractions from the DEM (forces on frozen particles and walls) and from the random
+// walks (the weight arriving there), in lateral strips of the base (x or r) and height strips
+// of side walls. Stresses in m_p g / d_p^2: base sigma_zz (compression positive), base
+// sigma_cz (>0 where the base pushes the grains inwards, towards the axis / centre plane),
+// wall sigma_xz (>0 where the wall carries weight: it pushes the grains up).
+struct Tractions {
+  double base_top = 0;          // frozen particles with centre below this are the base
+  BinGrid base_grid;            // lateral strips (nz = 1)
+  double wall_dz = 2.0;         // height strips of the side walls
+  int wall_nz = 1;
+  double period = 1.0;          // wall length along y (3-D periodic silo) or 1 in 2-D
+  std::vector<double> base_zz, base_cz, base_rw;  // force sums per strip
+  std::vector<double> wall_xz, wall_rw;           // per height strip, both walls together
+  int states = 0;
+
+  void resize();
+  void add(const ContactNetwork& n, const SweepResult& sweep);
+  void merge(const Tractions& o);
+  // Areas: strip area of the base (annulus, or strip x period), wall strip area (both walls).
+  double base_area(int i, bool planar) const;
+  double wall_area(bool planar) const;
+};
+
+// DEM weight balance with the residual accelerations (SPEC section 2): the load the
+// boundaries carry minus sum_i m_i a_z,i equals the weight to round-off.
+struct WeightBalance {
+  double weight = 0, boundary = 0, residual = 0;  // residual = sum_i m_i a_z,i
+  double error() const { return (boundary - residual - weight) / weight; }
+  double residual_fraction() const { return std::fabs(residual) / weight; }
+};
+WeightBalance weight_balance(const ContactNetwork& n);
+
+}  // namespace forceline::ensemble::reducers
