@@ -29,8 +29,9 @@ nlohmann::json small_pile() {
 }
 
 // A cone of grains on a simple cubic lattice of spacing 0.98 (overlaps of 0.02 d_p between
-// neighbours), columns of 5 - r layers, positions and sizes perturbed by irrational amounts
-// so the dump's 17 digits are exercised, plus one free grain with no contact (a rattler).
+// neighbours), columns of 8 - r layers (tall enough for the packing-fraction probe), positions and
+// sizes perturbed by irrational amounts so the dump's 17 digits are exercised, plus one free grain
+// with no contact (a rattler).
 core::Particles known_packing(const ensemble::Experiment& e) {
   std::int64_t id = 1;
   core::Particles p = ensemble::initial_particles(e, id);
@@ -40,7 +41,7 @@ core::Particles known_packing(const ensemble::Experiment& e) {
     for (int iy = -4; iy <= 4; ++iy) {
       const double x = ix * a, y = iy * a, r = std::hypot(x, y);
       if (r > 4.2) continue;
-      const int layers = std::max(1, static_cast<int>(std::lround(5 - r)));
+      const int layers = std::max(1, static_cast<int>(std::lround(8 - r)));
       for (int iz = 0; iz < layers; ++iz, ++k) {
         const double jitter = 1e-4 * std::sin(1.0 + k);
         const double rad = 0.5 + 1e-5 * std::cos(2.0 + k);
@@ -50,7 +51,7 @@ core::Particles known_packing(const ensemble::Experiment& e) {
         p.wz[i] = 1e-7 * std::cos(4.0 + k);
       }
     }
-  p.add(id++, 4.4, 0.3, 3.0, 0.45, 8 * 0.45 * 0.45 * 0.45, 1, 0);  // rattler, no contact
+  p.add(id++, -4.5, -2.0, 6.0, 0.45, 8 * 0.45 * 0.45 * 0.45, 1, 0);  // rattler, no contact
   return p;
 }
 
