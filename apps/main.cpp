@@ -24,6 +24,8 @@ const Verb verbs[] = {
      "measure a packing from a LAMMPS dump (fraction, coordination, angle of repose)"},
     {"run", forceline::apps::verb_run,
      "run an ensemble of realisations with checkpoints, resumable after a kill"},
+    {"analyse", forceline::apps::verb_analyse,
+     "force lines, random walks, tractions, drift and diffusivity of an ensemble's static states"},
     {"closure", forceline::apps::verb_closure,
      "integrate the advection-diffusion closure for the vertical stress (eq. 2.4-2.6)"},
 };

@@ -271,7 +271,6 @@ double Tractions::base_area(int i, bool planar) const {
   return g.dc * (planar ? 1.0 : period);
 }
 
-double Tractions::wall_area(bool planar) const { return 2 * wall_dz * (planar ? 1.0 : period); }
 
 WeightBalance weight_balance(const ContactNetwork& n) {
   WeightBalance w;

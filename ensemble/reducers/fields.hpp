@@ -52,7 +52,7 @@ struct Tractions {
   BinGrid base_grid;            // lateral strips (nz = 1)
   double wall_dz = 2.0;         // height strips of the side walls
   int wall_nz = 1;
-  double period = 1.0;          // wall length along y (3-D periodic silo) or 1 in 2-D
+  double perimeter = 2.0;       // side-wall length across: 2 walls x (period or 1 in 2-D), or 2 pi R
   std::vector<double> base_zz, base_cz, base_rw;  // force sums per strip
   std::vector<double> wall_xz, wall_rw;           // per height strip, both walls together
   int states = 0;
@@ -60,9 +60,10 @@ struct Tractions {
   void resize();
   void add(const ContactNetwork& n, const SweepResult& sweep);
   void merge(const Tractions& o);
-  // Areas: strip area of the base (annulus, or strip x period), wall strip area (both walls).
+  double period = 1.0;          // length along y of a 3-D rectangular silo (1 in 2-D)
+  // Areas: strip area of the base (annulus, or strip x period), wall strip area.
   double base_area(int i, bool planar) const;
-  double wall_area(bool planar) const;
+  double wall_area() const { return wall_dz * perimeter; }
 };
 
 // DEM weight balance with the residual accelerations (SPEC section 2): the load the

@@ -1,0 +1,387 @@
+#include "ensemble/reducers/analysis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "ensemble/hdf5_file.hpp"
+
+namespace forceline::ensemble::reducers {
+
+ContactNetwork network_from_state(const ParticleState& s) {
+  const auto& p = s.particles;
+  ContactNetwork n;
+  n.id = p.id;
+  n.x = p.x;
+  n.y = p.y;
+  n.z = p.z;
+  n.radius = p.radius;
+  n.mass = p.mass;
+  n.fz = p.fz;
+  n.frozen.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) n.frozen[i] = (p.flags[i] & core::kFrozen) ? 1 : 0;
+  n.planar = s.planar;
+  for (const auto& w : s.walls) n.wall_names.push_back(w.name);
+  n.gravity = 1.0;
+  if (s.provenance.experiment.contains("gravity")) n.gravity = -s.provenance.experiment["gravity"][2].get<double>();
+  for (const auto& c : s.contacts) {
+    n.a.push_back(c.i);
+    n.b.push_back(c.j);
+    n.wall.push_back(c.wall);
+    n.nx.push_back(c.nx);
+    n.ny.push_back(c.ny);
+    n.nz.push_back(c.nz);
+    n.fnx.push_back(c.fnx);
+    n.fny.push_back(c.fny);
+    n.fnz.push_back(c.fnz);
+    n.ftx.push_back(c.ftx);
+    n.fty.push_back(c.fty);
+    n.ftz.push_back(c.ftz);
+  }
+  return n;
+}
+
+namespace {
+
+BinGrid make_grid(const Experiment& e, const ParticleState& first, double bin, double& height) {
+  BinGrid g;
+  g.axisymmetric = (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
+  g.axis_x = e.axis_x;
+  g.axis_y = e.axis_y;
+  g.dc = bin;
+  g.dz = bin;
+  const double base = e.base ? e.base->top : 0.0;
+  double extent = 0, top = base;
+  const auto& p = first.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & core::kFrozen) continue;
+    extent = std::max(extent, std::fabs(g.lateral(p.x[i], p.y[i])) + p.radius[i]);
+    top = std::max(top, p.z[i] + p.radius[i]);
+  }
+  height = top - base;
+  // the lateral span ends on the reference planes where the experiment has them (silo walls:
+  // the side walls' inner planes; piles: the deletion radius), with bins fitted to it
+  double span = extent;
+  for (const auto& w : e.side_walls) span = std::max(span, std::fabs(w.inner - e.axis_x));
+  if (!e.side_walls.empty()) span = std::fabs(e.side_walls.front().inner - e.axis_x);
+  for (const auto& w : e.model.walls)
+    if (w.kind == core::WallKind::plane && w.axis == 0) span = std::fabs(w.position - e.axis_x);
+    else if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) span = w.radius;
+  if (e.deletion && e.deletion->radial) span = e.deletion->radius;
+  const double full = g.axisymmetric ? span : 2 * span;
+  g.nc = std::max(1, static_cast<int>(std::lround(full / bin)));
+  g.dc = full / g.nc;
+  g.c0 = g.axisymmetric ? 0.0 : -span;
+  g.z0 = base;
+  g.nz = std::max(1, static_cast<int>(std::ceil(height / bin)));
+  return g;
+}
+
+void accumulate(std::vector<std::vector<double>>& per_state, const std::vector<double>& v) {
+  per_state.push_back(v);
+}
+
+Profile mean_profile(const std::vector<std::vector<double>>& per_state,
+                     const std::vector<double>& coordinate, const std::vector<double>& area) {
+  Profile p;
+  p.coordinate = coordinate;
+  const std::size_t n = coordinate.size();
+  const auto m = static_cast<double>(per_state.size());
+  p.value.assign(n, 0.0);
+  p.stderr_.assign(n, 0.0);
+  for (std::size_t q = 0; q < n; ++q) {
+    double s = 0, s2 = 0;
+    for (const auto& v : per_state) {
+      const double x = v[q] / area[q];
+      s += x;
+      s2 += x * x;
+    }
+    p.value[q] = s / m;
+    const double var = m > 1 ? (s2 - s * s / m) / (m - 1) : 0.0;
+    p.stderr_[q] = m > 1 ? std::sqrt(std::max(0.0, var) / m) : std::numeric_limits<double>::quiet_NaN();
+  }
+  return p;
+}
+
+}  // namespace
+
+AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string>& states,
+                              const AnalysisOptions& opt) {
+  if (states.empty()) throw std::runtime_error("no static state to analyse");
+  double height = 0;
+  BinGrid grid;
+  {
+    const ParticleState first = read_state(states.front());
+    grid = make_grid(e, first, opt.bin, height);
+  }
+  AnalysisResult r(grid);
+  r.height = height;
+  r.planar = e.planar;
+  r.tractions.base_top = e.base ? e.base->top : 0.0;
+  r.tractions.base_grid = grid;
+  r.tractions.base_grid.nz = 1;
+  r.tractions.base_grid.z0 = -1e9;
+  r.tractions.base_grid.dz = 2e9;
+  r.tractions.wall_dz = opt.bin;
+  r.tractions.wall_nz = grid.nz;
+  r.tractions.period = e.planar ? 1.0 : e.model.box.length(1);
+  r.tractions.perimeter = 2 * r.tractions.period;
+  for (const auto& w : e.model.walls)  // a cylindrical silo: the outer wall's circumference
+    if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) r.tractions.perimeter = 2 * M_PI * w.radius;
+  r.tractions.resize();
+  const double fit_lo = opt.fit_lo >= 0 ? opt.fit_lo : 0.1 * height;
+  const double fit_hi = opt.fit_hi >= 0 ? opt.fit_hi : 0.6 * height;
+  std::vector<double> var_x, var_y;
+  std::vector<std::int64_t> groups;
+  for (std::size_t sidx = 0; sidx < states.size(); ++sidx) {
+    const ParticleState st = read_state(states[sidx]);  // one state in memory at a time
+    if (!st.is_static && !opt.allow_not_static)
+      throw std::runtime_error(states[sidx] + ": not a static state (" + st.message +
+                               "); analyse it anyway with --allow-not-static");
+    const ContactNetwork n = network_from_state(st);
+    const WeightBalance wb = weight_balance(n);
+    r.balance_error.push_back(wb.error());
+    r.residual_fraction.push_back(wb.residual_fraction());
+    const WalkGraph g = build_walk_graph(n, opt.network);
+    const SweepResult sw = exact_sweep(n, g);
+    r.walk_conservation.push_back(sw.conservation_error());
+    r.stranded_fraction.push_back(sw.weight > 0 ? sw.stranded / sw.weight : 0.0);
+    r.fields.add(n, sw, g, opt.network);
+    Tractions t = r.tractions;  // same layout, zero sums
+    t.states = 0;
+    t.resize();
+    t.add(n, sw);
+    accumulate(r.base_zz, t.base_zz);
+    accumulate(r.base_cz, t.base_cz);
+    accumulate(r.base_rw, t.base_rw);
+    accumulate(r.wall_xz, t.wall_xz);
+    accumulate(r.wall_rw, t.wall_rw);
+    r.tractions.merge(t);
+    // Monte-Carlo walks from start particles spread evenly through the packing
+    std::vector<std::int32_t> mobile;
+    for (const auto i : g.order) mobile.push_back(i);
+    std::vector<std::int32_t> starts;
+    const std::size_t stride = std::max<std::size_t>(1, mobile.size() / static_cast<std::size_t>(opt.max_starts));
+    for (std::size_t q = 0; q < mobile.size(); q += stride) starts.push_back(mobile[q]);
+    const Walks w = monte_carlo_walks(n, g, starts, opt.walks_per_start,
+                                      realisation_seed(opt.seed, st.provenance.realisation));
+    r.drift.add(w);
+    const Diffusivity d = diffusivity(w, opt.walks_per_start, opt.bin / 2, 0.9 * height, fit_lo, fit_hi);
+    if (var_x.empty()) {
+      var_x.assign(d.depth.size(), 0.0);
+      var_y.assign(d.depth.size(), 0.0);
+      groups.assign(d.depth.size(), 0);
+      r.diffusivity.depth = d.depth;
+    }
+    for (std::size_t q = 0; q < d.depth.size(); ++q) {
+      var_x[q] += d.var_x[q] * static_cast<double>(d.groups[q]);
+      var_y[q] += d.var_y[q] * static_cast<double>(d.groups[q]);
+      groups[q] += d.groups[q];
+    }
+    r.states.push_back(states[sidx]);
+  }
+  // ensemble diffusivity: group-weighted mean variance, straight fit over the range
+  auto& D = r.diffusivity;
+  D.var_x.assign(var_x.size(), 0.0);
+  D.var_y.assign(var_y.size(), 0.0);
+  D.groups = groups;
+  D.fit_lo = fit_lo;
+  D.fit_hi = fit_hi;
+  double sx = 0, sxx = 0, sv = 0, sxv = 0, svy = 0, sxvy = 0;
+  int nfit = 0;
+  for (std::size_t q = 0; q < var_x.size(); ++q) {
+    if (groups[q] == 0) continue;
+    D.var_x[q] = var_x[q] / static_cast<double>(groups[q]);
+    D.var_y[q] = var_y[q] / static_cast<double>(groups[q]);
+    if (D.depth[q] < fit_lo || D.depth[q] > fit_hi) continue;
+    sx += D.depth[q];
+    sxx += D.depth[q] * D.depth[q];
+    sv += D.var_x[q];
+    sxv += D.depth[q] * D.var_x[q];
+    svy += D.var_y[q];
+    sxvy += D.depth[q] * D.var_y[q];
+    ++nfit;
+  }
+  if (nfit >= 2) {
+    D.D_x = 0.5 * (nfit * sxv - sx * sv) / (nfit * sxx - sx * sx);
+    D.D_y = 0.5 * (nfit * sxvy - sx * svy) / (nfit * sxx - sx * sx);
+  }
+  // u(c) over the depth window (depth = H - height above the base)
+  r.u_profile.coordinate.resize(static_cast<std::size_t>(grid.nc));
+  r.u_profile.value.assign(static_cast<std::size_t>(grid.nc), std::numeric_limits<double>::quiet_NaN());
+  r.u_profile.stderr_.assign(static_cast<std::size_t>(grid.nc), std::numeric_limits<double>::quiet_NaN());
+  for (int i = 0; i < grid.nc; ++i) {
+    r.u_profile.coordinate[static_cast<std::size_t>(i)] = grid.centre_c(i);
+    double sdx = 0, sdz = 0;
+    for (int k = 0; k < grid.nz; ++k) {
+      const double depth = height - (grid.centre_z(k) - grid.z0);
+      if (depth < opt.depth_window_lo * height || depth > opt.depth_window_hi * height) continue;
+      const auto b = static_cast<std::size_t>(k * grid.nc + i);
+      sdx += r.drift.sum_dx[b];
+      sdz += r.drift.sum_dz[b];
+    }
+    if (sdz > 0) r.u_profile.value[static_cast<std::size_t>(i)] = sdx / sdz;
+  }
+  // lines from seeds along the top, one per lateral bin
+  const auto lc = Fields::mean(r.fields.line_c, r.fields.line_n), lz = Fields::mean(r.fields.line_z, r.fields.line_n);
+  const auto wc = Fields::mean(r.fields.rw_c, r.fields.rw_n), wz = Fields::mean(r.fields.rw_z, r.fields.rw_n);
+  for (int i = 0; i < grid.nc; ++i) {
+    // the seed: the highest bin centre of this column with data
+    for (int k = grid.nz - 1; k >= 0; --k) {
+      const auto b = static_cast<std::size_t>(k * grid.nc + i);
+      if (r.fields.line_n[b] == 0) continue;
+      r.force_lines.push_back(trace_line(grid, lc, lz, grid.centre_c(i), grid.centre_z(k)));
+      r.rw_lines.push_back(trace_line(grid, wc, wz, grid.centre_c(i), grid.centre_z(k)));
+      break;
+    }
+  }
+  return r;
+}
+
+void write_analysis(const std::string& path, const AnalysisResult& r, const AnalysisOptions& opt) {
+  const auto& g = r.grid;
+  std::vector<double> cc(static_cast<std::size_t>(g.nc)), area(static_cast<std::size_t>(g.nc));
+  for (int i = 0; i < g.nc; ++i) {
+    cc[static_cast<std::size_t>(i)] = g.centre_c(i);
+    area[static_cast<std::size_t>(i)] = r.tractions.base_area(i, r.planar);
+  }
+  std::vector<double> zc(static_cast<std::size_t>(r.tractions.wall_nz)), warea(zc.size(), r.tractions.wall_area());
+  for (std::size_t k = 0; k < zc.size(); ++k) zc[k] = (static_cast<double>(k) + 0.5) * r.tractions.wall_dz;
+  const Profile base_zz = mean_profile(r.base_zz, cc, area);
+  const Profile base_cz = mean_profile(r.base_cz, cc, area);
+  const Profile base_rw = mean_profile(r.base_rw, cc, area);
+  const Profile wall = mean_profile(r.wall_xz, zc, warea);
+  const Profile wall_rw = mean_profile(r.wall_rw, zc, warea);
+  // cross-section mean of the coarse-grained sigma_zz at each height
+  Profile mean_zz;
+  for (int k = 0; k < g.nz; ++k) {
+    double s = 0, vol = 0;
+    for (int i = 0; i < g.nc; ++i) {
+      const auto b = static_cast<std::size_t>(k * g.nc + i);
+      const double V = r.fields.bin_volume(i, k, r.planar);
+      s += r.fields.s_zz[b] * V;
+      vol += V;
+    }
+    mean_zz.coordinate.push_back(g.centre_z(k) - g.z0);
+    mean_zz.value.push_back(r.fields.states > 0 ? s / vol / r.fields.states : 0.0);
+  }
+  write_atomically(path, [&](const std::string& tmp) {
+    h5::Lock lock;
+    h5::File f = h5::File::create(tmp);
+    auto& root = f.root();
+    root.set_attribute("kind", "analysis");
+    root.set_attribute("states", static_cast<std::int64_t>(r.states.size()));
+    root.set_attribute("code_version", code_version());
+    root.set_attribute("units", "lengths d_p, forces m_p g, stresses m_p g / d_p^2 (2-D: per unit thickness d_p)");
+    root.set_attribute("sign_conventions",
+                       "compression positive; base sigma_xz/sigma_rz > 0 where the base pushes the grains "
+                       "inwards; wall_shear > 0 where the wall carries weight; heights above the base top");
+    root.set_attribute("walk_force", opt.network.walk_force == ForceChoice::total ? "total" : "normal");
+    root.set_attribute("line_force", opt.network.line_force == ForceChoice::total ? "total" : "normal");
+    root.set_attribute("below", "partner centre lower; a wall when its contact point is below the centre");
+    root.set_attribute("bin", opt.bin);
+    root.set_attribute("axisymmetric", g.axisymmetric);
+    root.set_attribute("height", r.height);
+    auto grid = root.create_group("grid");
+    grid.set_attribute("c0", g.c0);
+    grid.set_attribute("dc", g.dc);
+    grid.set_attribute("nc", static_cast<std::int64_t>(g.nc));
+    grid.set_attribute("z0", g.z0);
+    grid.set_attribute("dz", g.dz);
+    grid.set_attribute("nz", static_cast<std::int64_t>(g.nz));
+    grid.write("c", cc);
+    std::vector<double> zz;
+    for (int k = 0; k < g.nz; ++k) zz.push_back(g.centre_z(k) - g.z0);
+    grid.write("z", zz);
+    auto fl = root.create_group("fields");
+    const auto nc = static_cast<std::size_t>(g.nc);
+    auto per_state = [&](const std::vector<double>& v) {
+      std::vector<double> o(v);
+      for (auto& x : o) x /= std::max(1, r.fields.states);
+      return o;
+    };
+    fl.write("force_line_c", Fields::mean(r.fields.line_c, r.fields.line_n), nc);
+    fl.write("force_line_z", Fields::mean(r.fields.line_z, r.fields.line_n), nc);
+    fl.write("force_line_count", r.fields.line_n, nc);
+    fl.write("rw_line_c", Fields::mean(r.fields.rw_c, r.fields.rw_n), nc);
+    fl.write("rw_line_z", Fields::mean(r.fields.rw_z, r.fields.rw_n), nc);
+    fl.write("sigma_cc", per_state(r.fields.s_cc), nc);
+    fl.write("sigma_cz", per_state(r.fields.s_cz), nc);
+    fl.write("sigma_zz", per_state(r.fields.s_zz), nc);
+    fl.write("fabric_cc", Fields::mean(r.fields.fab_cc, r.fields.contacts), nc);
+    fl.write("fabric_cz", Fields::mean(r.fields.fab_cz, r.fields.contacts), nc);
+    fl.write("fabric_zz", Fields::mean(r.fields.fab_zz, r.fields.contacts), nc);
+    fl.write("coordination", Fields::mean(r.fields.particle_contacts, r.fields.particles), nc);
+    auto drift = root.create_group("drift");
+    drift.write("u", r.drift.u(), nc);
+    drift.write("steps", r.drift.steps, nc);
+    drift.write("u_profile_coordinate", r.u_profile.coordinate);
+    drift.write("u_profile", r.u_profile.value);
+    drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " + std::to_string(opt.depth_window_hi) + " H");
+    auto dif = root.create_group("diffusivity");
+    dif.write("depth", r.diffusivity.depth);
+    dif.write("var_x", r.diffusivity.var_x);
+    dif.write("var_y", r.diffusivity.var_y);
+    dif.set_attribute("D_x", r.diffusivity.D_x);
+    dif.set_attribute("D_y", r.diffusivity.D_y);
+    dif.set_attribute("fit_lo", r.diffusivity.fit_lo);
+    dif.set_attribute("fit_hi", r.diffusivity.fit_hi);
+    auto bal = root.create_group("balance");
+    bal.write("dem_error", r.balance_error);
+    bal.write("residual_fraction", r.residual_fraction);
+    bal.write("walk_conservation", r.walk_conservation);
+    bal.write("stranded_fraction", r.stranded_fraction);
+    auto lines = root.create_group("lines");
+    auto write_lines = [&](const std::string& name, const std::vector<std::vector<std::pair<double, double>>>& ls) {
+      auto gr = lines.create_group(name);
+      for (std::size_t q = 0; q < ls.size(); ++q) {
+        std::vector<double> xy;
+        for (const auto& p : ls[q]) {
+          xy.push_back(p.first);
+          xy.push_back(p.second - g.z0);
+        }
+        gr.write(std::to_string(q), xy, 2);
+      }
+    };
+    write_lines("force", r.force_lines);
+    write_lines("random_walk", r.rw_lines);
+    // the closure's comparison layout (docs/CLOSURE.md)
+    auto profile = [&](const std::string& name, const Profile& p) {
+      auto gr = root.create_group(name);
+      gr.write("coordinate", p.coordinate);
+      gr.write("value", p.value);
+      if (!p.stderr_.empty()) gr.write("stderr", p.stderr_);
+    };
+    profile("base_sigma_zz", base_zz);
+    profile("base_sigma_xz", base_cz);
+    profile("base_sigma_zz_rw", base_rw);
+    profile("wall_shear", wall);
+    profile("wall_shear_rw", wall_rw);
+    profile("mean_sigma_zz", mean_zz);
+    f.close();
+  });
+  // CSV beside it, in the comparison layout
+  const std::string prefix = path.substr(0, path.size() - (path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0 ? 3 : 0));
+  auto csv = [&](const std::string& name, const Profile& p) {
+    std::ostringstream o;
+    o.precision(12);
+    o << "quantity,coordinate,value,stderr\n";
+    for (std::size_t q = 0; q < p.coordinate.size(); ++q) {
+      o << name << "," << p.coordinate[q] << "," << p.value[q] << ",";
+      if (q < p.stderr_.size() && std::isfinite(p.stderr_[q])) o << p.stderr_[q];
+      o << "\n";
+    }
+    write_text_atomically(prefix + "_" + name + ".csv", o.str());
+  };
+  csv("base_sigma_zz", base_zz);
+  csv("base_sigma_xz", base_cz);
+  csv("base_sigma_zz_rw", base_rw);
+  csv("wall_shear", wall);
+  csv("wall_shear_rw", wall_rw);
+  csv("mean_sigma_zz", mean_zz);
+}
+
+}  // namespace forceline::ensemble::reducers

@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Figures of a `forceline analyse` file: force lines with random-walk lines over them
+(paper fig. 2), boundary tractions DEM vs random walks with standard errors (fig. 4), and
+the drift profile (fig. 3).  usage: plot_analysis.py ANALYSIS.h5 [OUTDIR]"""
+import os
+import sys
+
+import h5py
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def main():
+    path = sys.argv[1]
+    out = sys.argv[2] if len(sys.argv) > 2 else os.path.dirname(os.path.abspath(path))
+    os.makedirs(out, exist_ok=True)
+    f = h5py.File(path, "r")
+    axisym = bool(f.attrs["axisymmetric"])
+    lat = "r / d_p" if axisym else "x / d_p"
+    made = []
+
+    fig, ax = plt.subplots(figsize=(5, 6))
+    for k in f["lines/force"]:
+        xy = f["lines/force"][k][()]
+        ax.plot(xy[:, 0], xy[:, 1], color="0.5", lw=1)
+    for k in f["lines/random_walk"]:
+        xy = f["lines/random_walk"][k][()]
+        ax.plot(xy[:, 0], xy[:, 1], "--", color="tab:blue", lw=1)
+    ax.set_xlabel(lat)
+    ax.set_ylabel("height above the base / d_p")
+    ax.set_title("force lines (grey) and random-walk lines (blue dashed)")
+    ax.set_aspect("equal")
+    fig.tight_layout()
+    made.append(os.path.join(out, "force_lines.png"))
+    fig.savefig(made[-1], dpi=110)
+
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    b, rw = f["base_sigma_zz"], f["base_sigma_zz_rw"]
+    axs[0].errorbar(b["coordinate"][()], b["value"][()], yerr=b["stderr"][()], fmt="s", color="0.4",
+                    label="DEM", ms=4)
+    axs[0].errorbar(rw["coordinate"][()], rw["value"][()], yerr=rw["stderr"][()], fmt="o", mfc="none",
+                    color="tab:blue", label="random walks", ms=4)
+    axs[0].set_xlabel(lat)
+    axs[0].set_ylabel(r"base $\sigma_{zz}$ / ($m_p g / d_p^2$)")
+    axs[0].legend()
+    w, wr = f["wall_shear"], f["wall_shear_rw"]
+    axs[1].errorbar(w["coordinate"][()], w["value"][()], yerr=w["stderr"][()], fmt="s", color="0.4",
+                    label="DEM", ms=4)
+    axs[1].errorbar(wr["coordinate"][()], wr["value"][()], yerr=wr["stderr"][()], fmt="o", mfc="none",
+                    color="tab:blue", label="random walks", ms=4)
+    axs[1].set_xlabel("height above the base / d_p")
+    axs[1].set_ylabel(r"wall $\sigma_{xz}$ (both walls) / ($m_p g / d_p^2$)")
+    axs[1].legend()
+    fig.suptitle(f"{f.attrs['states']} static states")
+    fig.tight_layout()
+    made.append(os.path.join(out, "tractions.png"))
+    fig.savefig(made[-1], dpi=110)
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    c, u = f["drift/u_profile_coordinate"][()], f["drift/u_profile"][()]
+    ax.plot(c, u, "o-")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel(lat)
+    ax.set_ylabel("drift $u$ (averaged over the depth window)")
+    fig.tight_layout()
+    made.append(os.path.join(out, "drift.png"))
+    fig.savefig(made[-1], dpi=110)
+    for m in made:
+        print(m)
+
+
+if __name__ == "__main__":
+    main()
