@@ -46,7 +46,8 @@ ContactNetwork network_from_state(const ParticleState& s) {
 
 namespace {
 
-BinGrid make_grid(const Experiment& e, const ParticleState& first, double bin, double& height) {
+// The grid depends on the experiment only, so that every shard of an ensemble bins alike.
+BinGrid make_grid(const Experiment& e, double bin) {
   BinGrid g;
   g.axisymmetric = (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
   g.axis_x = e.axis_x;
@@ -54,14 +55,11 @@ BinGrid make_grid(const Experiment& e, const ParticleState& first, double bin, d
   g.dc = bin;
   g.dz = bin;
   const double base = e.base ? e.base->top : 0.0;
-  double extent = 0, top = base;
-  const auto& p = first.particles;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.flags[i] & core::kFrozen) continue;
-    extent = std::max(extent, std::fabs(g.lateral(p.x[i], p.y[i])) + p.radius[i]);
-    top = std::max(top, p.z[i] + p.radius[i]);
-  }
-  height = top - base;
+  const auto& box = e.model.box;
+  double extent = g.axisymmetric
+                      ? std::max({box.hi[0] - e.axis_x, e.axis_x - box.lo[0], box.hi[1] - e.axis_y, e.axis_y - box.lo[1]})
+                      : std::max(box.hi[0] - e.axis_x, e.axis_x - box.lo[0]);
+  const double height = box.hi[2] - base;
   // the lateral span ends on the reference planes where the experiment has them (silo walls:
   // the side walls' inner planes; piles: the deletion radius), with bins fitted to it
   double span = extent;
@@ -111,14 +109,8 @@ Profile mean_profile(const std::vector<std::vector<double>>& per_state,
 AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string>& states,
                               const AnalysisOptions& opt) {
   if (states.empty()) throw std::runtime_error("no static state to analyse");
-  double height = 0;
-  BinGrid grid;
-  {
-    const ParticleState first = read_state(states.front());
-    grid = make_grid(e, first, opt.bin, height);
-  }
+  const BinGrid grid = make_grid(e, opt.bin);
   AnalysisResult r(grid);
-  r.height = height;
   r.planar = e.planar;
   r.tractions.base_top = e.base ? e.base->top : 0.0;
   r.tractions.base_grid = grid;
@@ -132,8 +124,6 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
   for (const auto& w : e.model.walls)  // a cylindrical silo: the outer wall's circumference
     if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) r.tractions.perimeter = 2 * M_PI * w.radius;
   r.tractions.resize();
-  const double fit_lo = opt.fit_lo >= 0 ? opt.fit_lo : 0.1 * height;
-  const double fit_hi = opt.fit_hi >= 0 ? opt.fit_hi : 0.6 * height;
   std::vector<double> var_x, var_y;
   std::vector<std::int64_t> groups;
   for (std::size_t sidx = 0; sidx < states.size(); ++sidx) {
@@ -149,7 +139,11 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     const SweepResult sw = exact_sweep(n, g);
     r.walk_conservation.push_back(sw.conservation_error());
     r.stranded_fraction.push_back(sw.weight > 0 ? sw.stranded / sw.weight : 0.0);
-    r.fields.add(n, sw, g, opt.network);
+    // per-realisation partial sums, merged in realisation order: any sharding of the
+    // ensemble merges to bitwise the same fields
+    Fields fs(grid);
+    fs.add(n, sw, g, opt.network);
+    r.fields.merge(fs);
     Tractions t = r.tractions;  // same layout, zero sums
     t.states = 0;
     t.resize();
@@ -168,8 +162,10 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     for (std::size_t q = 0; q < mobile.size(); q += stride) starts.push_back(mobile[q]);
     const Walks w = monte_carlo_walks(n, g, starts, opt.walks_per_start,
                                       realisation_seed(opt.seed, st.provenance.realisation));
-    r.drift.add(w);
-    const Diffusivity d = diffusivity(w, opt.walks_per_start, opt.bin / 2, 0.9 * height, fit_lo, fit_hi);
+    DriftField ds(grid);
+    ds.add(w);
+    r.drift.merge(ds);
+    const Diffusivity d = diffusivity(w, opt.walks_per_start, opt.bin / 2, grid.nz * grid.dz, 0, 0);
     if (var_x.empty()) {
       var_x.assign(d.depth.size(), 0.0);
       var_y.assign(d.depth.size(), 0.0);
@@ -183,6 +179,13 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     }
     r.states.push_back(states[sidx]);
   }
+  // fill height H: top of the highest bin holding grains (from the merged sums)
+  for (int k = 0; k < grid.nz; ++k)
+    for (int i = 0; i < grid.nc; ++i)
+      if (r.fields.particles[static_cast<std::size_t>(k * grid.nc + i)] > 0) r.height = (k + 1) * grid.dz;
+  const double height = r.height;
+  const double fit_lo = opt.fit_lo >= 0 ? opt.fit_lo : 0.1 * height;
+  const double fit_hi = opt.fit_hi >= 0 ? opt.fit_hi : 0.6 * height;
   // ensemble diffusivity: group-weighted mean variance, straight fit over the range
   auto& D = r.diffusivity;
   D.var_x.assign(var_x.size(), 0.0);
@@ -232,7 +235,7 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     // the seed: the highest bin centre of this column with data
     for (int k = grid.nz - 1; k >= 0; --k) {
       const auto b = static_cast<std::size_t>(k * grid.nc + i);
-      if (r.fields.line_n[b] == 0) continue;
+      if (r.fields.line_n[b] == 0 || (k + 1 < grid.nz && r.fields.line_n[b + static_cast<std::size_t>(grid.nc)] > 0)) continue;
       r.force_lines.push_back(trace_line(grid, lc, lz, grid.centre_c(i), grid.centre_z(k)));
       r.rw_lines.push_back(trace_line(grid, wc, wz, grid.centre_c(i), grid.centre_z(k)));
       break;

@@ -35,7 +35,7 @@ struct AnalysisResult {
   std::vector<std::string> states;
   BinGrid grid;
   bool planar = false;
-  double height = 0;                          // fill height H (highest grain top, first state)
+  double height = 0;                          // fill height H: top of the highest occupied bin
   Fields fields;
   Tractions tractions;
   DriftField drift;
