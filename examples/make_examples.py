@@ -26,7 +26,7 @@ def pile(name, dim, scale, method, seed=1):
         region = {"shape": "cylinder", "centre": [0, 0], "radius": Rd, "z": [Hd, Hd + Ld]}
         half = R + 2
         box = {"lo": [-half, -half, -2], "hi": [half, half, Hd + Ld + 2]}
-        count = int(6e5 * scale ** 3)  # a cap (a 20 deg cone holds ~2.6e5 at R = 90): pouring stops on level-off
+        count = int(2e6 * scale ** 3)  # a cap only: pouring stops on level-off (most rained grains roll off the rim)
     else:
         if method == "funnel":  # thin cuboid L_d = 50, W_d = 10, area 0.2, H_d = 50
             Ld, Wd, Hd = 50 * scale, max(10 * scale, 5.0), 50 * scale

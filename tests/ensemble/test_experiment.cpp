@@ -41,7 +41,7 @@ TEST_CASE("every shipped example experiment loads") {
   int n = 0;
   for (const auto& f : std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/examples")) {
     const auto name = f.path().filename().string();
-    if (f.path().extension() != ".json" || name.rfind("00_", 0) == 0) continue;
+    if (f.path().extension() != ".json" || name.find("advance") != std::string::npos) continue;
     CAPTURE(name);
     CHECK_NOTHROW(ensemble::read_experiment(f.path().string()));
     ++n;
