@@ -92,7 +92,7 @@ def g17(v):
     return "%.17g" % v
 
 
-def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False):
+def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False, snapshot_every=50.0):
     if e.get("geometry") != "pile" or int(e.get("dimension", 3)) != 3:
         raise SystemExit("lammps_pile.py: only 3-D piles (geometry 'pile', dimension 3)")
     dep = e["deposition"]
@@ -217,6 +217,11 @@ def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False):
     w("fix win all ave/time %d 1 %d v_above ave window %d" % (ncheck, ncheck, nwin))
     w('variable stop equal "f_win == 0"')
     w("fix halt all halt %d v_stop == 1 error continue" % ncheck)
+    if snapshot_every > 0:
+        # partial states of a long run, each measurable with `forceline measure`
+        w("dump snap all custom %d snapshot.*.dump id type x y z vx vy vz omegax omegay omegaz "
+          "radius mass" % max(1, round(snapshot_every / dt)))
+        w("dump_modify snap format float %.17g")
     w("thermo_style custom step time v_nmob v_inserted v_keper f_win cpu")
     w("thermo_modify lost ignore norm no flush yes")
     w("thermo %d" % steps_chunk)
@@ -302,10 +307,12 @@ def main():
     ap.add_argument("--release-at-rest", action="store_true",
                     help="set each fix pour batch at rest right after its insertion, as forceline "
                          "releases its fills (fix pour gives the velocity of a fall from the top)")
+    ap.add_argument("--snapshot-every", type=float, default=50.0,
+                    help="dump a snapshot.STEP.dump every this many time units (0: none)")
     a = ap.parse_args()
     with open(a.experiment) as f:
         e = json.load(f)
-    n = write_inputs(e, a.dir, a.seed, a.level_start, a.release_at_rest)
+    n = write_inputs(e, a.dir, a.seed, a.level_start, a.release_at_rest, a.snapshot_every)
     print("wrote %s/in.pile and base.data (%d base spheres)" % (a.dir, n))
 
 
