@@ -12,7 +12,8 @@ odd rows shifted by d/2, centres at z = top - d/2, kept when sqrt(x^2 + y^2) <= 
 and DIR/in.pile (units lj, boundary f f f, the experiment's box and contact law,
 `fix freeze` on the base, `fix nve/sphere` + `fix gravity` on the grains, `fix pour` into the
 same cylinder, `fix evaporate` off the rim, a run loop with the level-off and the static
-stop), ending with `write_dump ... lammps_final.dump` at 17 digits.
+stop), ending with `write_dump ... lammps_final.dump` at 17 digits; snapshot.STEP.dump
+every --snapshot-every time units lets a run cut short be measured too.
 
 What differs from forceline's protocol (SPEC section 4), and cannot be made the same with
 stock LAMMPS commands:
