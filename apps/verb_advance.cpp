@@ -72,7 +72,8 @@ Options parse(const Args& args) {
       throw std::invalid_argument("unexpected argument " + a);
     }
   }
-  if (o.config.empty()) throw std::invalid_argument("missing CONFIG.json (see forceline advance --help)");
+  if (o.config.empty())
+    throw std::invalid_argument("missing CONFIG.json (see forceline advance --help)");
   return o;
 }
 
@@ -95,11 +96,14 @@ int verb_advance(const Args& args) {
     std::vector<int> frozen = o.frozen_types;
     if (r.has("initial")) {
       ensemble::JsonReader ini = r.object("initial");
-      if (dump.empty()) dump = ini.string("dump");
-      else ini.string("dump", "");
+      if (dump.empty())
+        dump = ini.string("dump");
+      else
+        ini.string("dump", "");
       if (ini.has("frozen_types") && !o.frozen_given)
         for (double t : ini.numbers("frozen_types", 0)) frozen.push_back(static_cast<int>(t));
-      else ini.mark_read("frozen_types");
+      else
+        ini.mark_read("frozen_types");
       ini.mark_read("lattice");
       ini.finish();
     }
@@ -117,11 +121,14 @@ int verb_advance(const Args& args) {
       s.n[a] = static_cast<int>(n[a]);
     }
     const auto d = l.numbers("diameter", 2, {0.8, 1.2});
-    if (!(d[0] > 0) || d[1] < d[0]) l.fail("diameter", "expected [dmin, dmax] with 0 < dmin <= dmax");
+    if (!(d[0] > 0) || d[1] < d[0])
+      l.fail("diameter", "expected [dmin, dmax] with 0 < dmin <= dmax");
     s.d_min = d[0];
     s.d_max = d[1];
     s.spacing = l.positive("spacing", 1.25 * d[1]);
-    if (s.spacing < d[1]) l.fail("spacing", "lattice spacing is smaller than the largest diameter: grains would overlap");
+    if (s.spacing < d[1])
+      l.fail("spacing",
+             "lattice spacing is smaller than the largest diameter: grains would overlap");
     const auto org = l.numbers("origin", 3, {cfg.box.lo[0], cfg.box.lo[1], cfg.box.lo[2]});
     s.origin = {org[0], org[1], org[2]};
     s.jitter = l.non_negative("jitter", 0.0);
@@ -135,12 +142,15 @@ int verb_advance(const Args& args) {
   std::string out = o.out;
   if (r.has("output")) {
     ensemble::JsonReader w = r.object("output");
-    if (out.empty()) out = w.string("dump", "");
-    else w.string("dump", "");
+    if (out.empty())
+      out = w.string("dump", "");
+    else
+      w.string("dump", "");
     w.finish();
   }
   r.finish();
-  if (particles.size() == 0) throw std::runtime_error(o.config + ": the initial state has no particle");
+  if (particles.size() == 0)
+    throw std::runtime_error(o.config + ": the initial state has no particle");
 
   double min_mass = particles.mass[0];
   for (double m : particles.mass) min_mass = std::min(min_mass, m);
@@ -157,14 +167,16 @@ int verb_advance(const Args& args) {
   const double n = static_cast<double>(sim.particles().size());
   std::printf("forceline advance: %zu particles from %s, %lld steps, %d thread(s)\n",
               sim.particles().size(), source.c_str(), static_cast<long long>(steps), cfg.threads);
-  std::printf("setup %.3f s; loop %.3f s; %.1f ns per particle-step; %lld neighbour rebuilds; "
-              "%.2f listed pairs per particle\n",
-              std::chrono::duration<double>(t1 - t0).count(), wall,
-              steps > 0 ? 1e9 * wall / (n * static_cast<double>(steps)) : 0.0,
-              static_cast<long long>(sim.rebuild_count()),
-              static_cast<double>(sim.neighbors().pairs()) / n);
-  std::printf("kinetic energy per mobile particle %.6g m_p g d_p\n",
-              sim.kinetic_energy() / std::max<double>(1.0, static_cast<double>(sim.mobile_count())));
+  std::printf(
+      "setup %.3f s; loop %.3f s; %.1f ns per particle-step; %lld neighbour rebuilds; "
+      "%.2f listed pairs per particle\n",
+      std::chrono::duration<double>(t1 - t0).count(), wall,
+      steps > 0 ? 1e9 * wall / (n * static_cast<double>(steps)) : 0.0,
+      static_cast<long long>(sim.rebuild_count()),
+      static_cast<double>(sim.neighbors().pairs()) / n);
+  std::printf(
+      "kinetic energy per mobile particle %.6g m_p g d_p\n",
+      sim.kinetic_energy() / std::max<double>(1.0, static_cast<double>(sim.mobile_count())));
   std::fputs(sim.timers().table().c_str(), stdout);
   if (!out.empty()) {
     core::write_dump_file(out, sim.particles(), sim.config().box, sim.step_count());

@@ -48,7 +48,8 @@ int verb_analyse(const Args& args) {
       if (!(opt.bin > 0)) throw std::invalid_argument("--bin must be > 0");
     } else if (s == "--walks") {
       opt.walks_per_start = std::stoi(value());
-      if (opt.walks_per_start < 2) throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
+      if (opt.walks_per_start < 2)
+        throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
     } else if (s == "--seed") {
       opt.seed = std::stoull(value());
     } else if (s == "--walk-force") {
@@ -68,7 +69,9 @@ int verb_analyse(const Args& args) {
   if (dir.empty()) throw std::invalid_argument("missing DIR (see forceline analyse --help)");
   namespace fs = std::filesystem;
   const std::string exp_path = (fs::path(dir) / "experiment.json").string();
-  if (!fs::exists(exp_path)) throw std::runtime_error(exp_path + ": not found (is " + dir + " an ensemble folder written by forceline run?)");
+  if (!fs::exists(exp_path))
+    throw std::runtime_error(exp_path + ": not found (is " + dir +
+                             " an ensemble folder written by forceline run?)");
   const auto e = ensemble::read_experiment(exp_path);
   std::vector<std::string> states;
   for (const auto& entry : fs::directory_iterator(dir)) {
@@ -78,7 +81,8 @@ int verb_analyse(const Args& args) {
     if (fs::exists(st)) states.push_back(st.string());
   }
   std::sort(states.begin(), states.end());
-  if (states.empty()) throw std::runtime_error(dir + ": no realisation_*/state.h5 (run forceline run first)");
+  if (states.empty())
+    throw std::runtime_error(dir + ": no realisation_*/state.h5 (run forceline run first)");
   if (out.empty()) out = (fs::path(dir) / "analysis.h5").string();
   const auto r = ensemble::reducers::analyse_states(e, states, opt);
   ensemble::reducers::write_analysis(out, r, opt);
@@ -89,8 +93,10 @@ int verb_analyse(const Args& args) {
     resid = std::max(resid, r.residual_fraction[k]);
   }
   std::printf("analysed %zu static states of %s\n", r.states.size(), e.name.c_str());
-  std::printf("DEM weight balance (boundary - sum m a_z = weight): worst relative error %.2e; "
-              "max |sum m a_z| / weight %.2e\n", worst_balance, resid);
+  std::printf(
+      "DEM weight balance (boundary - sum m a_z = weight): worst relative error %.2e; "
+      "max |sum m a_z| / weight %.2e\n",
+      worst_balance, resid);
   std::printf("random-walk weight conservation: worst relative error %.2e\n", worst_walk);
   std::printf("diffusivity D_x = %.3f d_p (fit over depth %.1f..%.1f)\n", r.diffusivity.D_x,
               r.diffusivity.fit_lo, r.diffusivity.fit_hi);

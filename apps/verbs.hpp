@@ -12,7 +12,8 @@ int verb_advance(const Args& args);  // advance a state (dump or lattice) by N s
 int verb_run(const Args& args);      // an ensemble with checkpoints, resumable
 int verb_closure(const Args& args);  // integrate the advection-diffusion closure
 int verb_deposit(const Args& args);
-int verb_analyse(const Args& args);  // reducers over the static states of an ensemble  // one realisation of an experiment to its static state
+int verb_analyse(const Args& args);  // reducers over the static states of an ensemble  // one
+                                     // realisation of an experiment to its static state
 int verb_measure(const Args& args);  // the measures of a packing read from a LAMMPS dump
 
 }  // namespace forceline::apps

@@ -12,7 +12,8 @@ void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
   const std::size_t np = x.size();
   for (int a = 0; a < 3; ++a) {
     const double L = box.length(a);
-    if (!(L > 0)) throw std::invalid_argument("box length must be positive on axis " + std::to_string(a));
+    if (!(L > 0))
+      throw std::invalid_argument("box length must be positive on axis " + std::to_string(a));
     // cap the grid at ~2^21 cells per axis product; wider cells are always correct
     int n = std::max(1, static_cast<int>(std::floor(L / min_cell)));
     n = std::min(n, 1 << 12);
@@ -21,16 +22,20 @@ void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
     inv_[a] = n / L;
     periodic_[a] = box.periodic[a];
     stencil_[a].clear();
-    if (periodic_[a] && n == 1) stencil_[a] = {0};
-    else if (periodic_[a] && n == 2) stencil_[a] = {0, 1};
-    else stencil_[a] = {-1, 0, 1};
+    if (periodic_[a] && n == 1)
+      stencil_[a] = {0};
+    else if (periodic_[a] && n == 2)
+      stencil_[a] = {0, 1};
+    else
+      stencil_[a] = {-1, 0, 1};
   }
   while (cell_count() > (std::int64_t{1} << 24)) {
     // very large sparse boxes: coarsen the longest axis rather than exhaust memory
     const int a = static_cast<int>(std::max_element(n_.begin(), n_.end()) - n_.begin());
     n_[a] = std::max(1, n_[a] / 2);
     inv_[a] = n_[a] / box.length(a);
-    if (periodic_[a] && n_[a] <= 2) stencil_[a] = n_[a] == 1 ? std::vector<int>{0} : std::vector<int>{0, 1};
+    if (periodic_[a] && n_[a] <= 2)
+      stencil_[a] = n_[a] == 1 ? std::vector<int>{0} : std::vector<int>{0, 1};
   }
 
   const auto ncell = static_cast<std::size_t>(cell_count());

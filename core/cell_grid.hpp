@@ -16,16 +16,14 @@ class CellGrid {
   // Cells are at least `min_cell` wide on every axis (the largest pair cutoff). On a
   // non-periodic axis particles outside the box are clamped into the edge cells, which
   // keeps every pair within the cutoff in adjacent cells.
-  void build(const Box& box, double min_cell, std::span<const double> x,
-             std::span<const double> y, std::span<const double> z);
+  void build(const Box& box, double min_cell, std::span<const double> x, std::span<const double> y,
+             std::span<const double> z);
 
   std::span<const std::int32_t> order() const { return order_; }
   std::span<const std::int32_t> start() const { return start_; }
   std::int32_t cell_of_sorted(std::size_t k) const { return cell_sorted_[k]; }
   const std::array<int, 3>& dims() const { return n_; }
-  std::int64_t cell_count() const {
-    return static_cast<std::int64_t>(n_[0]) * n_[1] * n_[2];
-  }
+  std::int64_t cell_count() const { return static_cast<std::int64_t>(n_[0]) * n_[1] * n_[2]; }
   std::int32_t flat(int ix, int iy, int iz) const { return (iz * n_[1] + iy) * n_[0] + ix; }
 
   // Unique neighbouring cell offsets along axis a: {-1,0,1}, or fewer where a periodic

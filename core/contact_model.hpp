@@ -26,7 +26,7 @@ struct ContactParams {
 // centre), vr = v_i - v_j, wsum = R_i w_i + R_j w_j (for a wall R_i w_i).
 struct ContactInput {
   double delx, dely, delz, rsq;
-  double radsum;  // R_i + R_j (for a wall: R_i)
+  double radsum;                       // R_i + R_j (for a wall: R_i)
   double hertz_a, hertz_b, hertz_den;  // R_eff = a b / den: R_i R_j/(R_i+R_j), wall R_i 1/1
   double vr1, vr2, vr3;
   double ws1, ws2, ws3;
@@ -39,17 +39,17 @@ struct ContactInput {
 struct ContactOutput {
   double fx, fy, fz;
   double tor1, tor2, tor3;
-  double ccel;            // normal force on i is del * ccel
-  double r;               // |del|
-  double fs1, fs2, fs3;   // tangential force on i
+  double ccel;           // normal force on i is del * ccel
+  double r;              // |del|
+  double fs1, fs2, fs3;  // tangential force on i
 };
 
 // One contact; `shear` is the history (s), updated in place. `update_history` is false in
 // the setup force call, as in LAMMPS. The Hertz factor sqrt(delta R_eff) multiplies every
 // force term (LAMMPS' convention; sqrt(delta)/2 for two unit spheres).
 template <ContactLaw Law>
-inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c,
-                                   double* shear, bool update_history, double dt) {
+inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c, double* shear,
+                                   bool update_history, double dt) {
   const double r = std::sqrt(c.rsq);
   const double rinv = 1.0 / r;
   const double rsqinv = 1.0 / c.rsq;

@@ -9,7 +9,8 @@ namespace forceline::core {
 bool Depositor::region_occupied(const Simulation& sim) const {
   const Particles& p = sim.particles();
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (!(p.flags[i] & kFrozen) && spec_.region.contains_centre(p.x[i], p.y[i], p.z[i])) return true;
+    if (!(p.flags[i] & kFrozen) && spec_.region.contains_centre(p.x[i], p.y[i], p.z[i]))
+      return true;
   return false;
 }
 
@@ -61,7 +62,8 @@ std::size_t Depositor::fill(Simulation& sim) {
     n[a] = std::max(1, static_cast<int>((hi[a] - lo[a]) / dmax));
     n[a] = std::min(n[a], 2048);
   }
-  const auto ncell = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
+  const auto ncell = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) *
+                     static_cast<std::size_t>(n[2]);
   hash_head_.assign(ncell, -1);
   hash_next_.clear();
   std::vector<std::size_t> members;  // particle indices in the hash, by hash slot
@@ -71,7 +73,10 @@ std::size_t Depositor::fill(Simulation& sim) {
     return std::clamp(k, 0, n[a] - 1);
   };
   auto flat = [&](int ix, int iy, int iz) {
-    return (static_cast<std::size_t>(iz) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(iy)) * static_cast<std::size_t>(n[0]) + static_cast<std::size_t>(ix);
+    return (static_cast<std::size_t>(iz) * static_cast<std::size_t>(n[1]) +
+            static_cast<std::size_t>(iy)) *
+               static_cast<std::size_t>(n[0]) +
+           static_cast<std::size_t>(ix);
   };
   auto insert = [&](std::size_t i) {
     const std::size_t c = flat(cell_index(0, p.x[i]), cell_index(1, p.y[i]), cell_index(2, p.z[i]));
@@ -98,11 +103,14 @@ std::size_t Depositor::fill(Simulation& sim) {
           int k[3] = {c[0] + dx, c[1] + dy, c[2] + dz};
           bool skip = false;
           for (int a = 0; a < 3; ++a) {
-            if (wrap[a]) k[a] = ((k[a] % n[a]) + n[a]) % n[a];
-            else if (k[a] < 0 || k[a] >= n[a]) skip = true;
+            if (wrap[a])
+              k[a] = ((k[a] % n[a]) + n[a]) % n[a];
+            else if (k[a] < 0 || k[a] >= n[a])
+              skip = true;
           }
           if (skip) continue;
-          for (std::int64_t h = hash_head_[flat(k[0], k[1], k[2])]; h >= 0; h = hash_next_[static_cast<std::size_t>(h)]) {
+          for (std::int64_t h = hash_head_[flat(k[0], k[1], k[2])]; h >= 0;
+               h = hash_next_[static_cast<std::size_t>(h)]) {
             const std::size_t j = members[static_cast<std::size_t>(h)];
             const double ex = separation(x, p.x[j], L[0], wrap[0]);
             const double ey = separation(y, p.y[j], L[1], wrap[1]);

@@ -18,8 +18,8 @@ struct DepositionSpec {
   Region region;
   double solid_fraction = 0.01;  // placed sphere volume / region volume (2-D: area fraction)
   double d_min = 0.8, d_max = 1.2;
-  std::int64_t count = 1000;     // total particles to insert
-  bool planar = false;           // 2-D: monolayer at y = 0, flagged kPlanar
+  std::int64_t count = 1000;  // total particles to insert
+  bool planar = false;        // 2-D: monolayer at y = 0, flagged kPlanar
   std::int32_t type = 1;
   int attempts_per_particle = 200;
 };

@@ -42,7 +42,8 @@ std::vector<DumpFrame> read_dump(const std::string& path) {
     DumpFrame f;
     if (!next()) fail("truncated after TIMESTEP");
     f.timestep = std::stoll(line);
-    if (!next() || line.rfind("ITEM: NUMBER OF ATOMS", 0) != 0) fail("expected 'ITEM: NUMBER OF ATOMS'");
+    if (!next() || line.rfind("ITEM: NUMBER OF ATOMS", 0) != 0)
+      fail("expected 'ITEM: NUMBER OF ATOMS'");
     if (!next()) fail("truncated after NUMBER OF ATOMS");
     const long long natoms = std::stoll(line);
     if (natoms < 0) fail("negative atom count");
@@ -50,12 +51,14 @@ std::vector<DumpFrame> read_dump(const std::string& path) {
     {
       std::istringstream ss(line.substr(16));
       std::string flag;
-      for (int a = 0; a < 3 && ss >> flag; ++a) f.box.periodic[static_cast<std::size_t>(a)] = flag == "pp";
+      for (int a = 0; a < 3 && ss >> flag; ++a)
+        f.box.periodic[static_cast<std::size_t>(a)] = flag == "pp";
     }
     for (int a = 0; a < 3; ++a) {
       if (!next()) fail("truncated box bounds");
       std::istringstream ss(line);
-      if (!(ss >> f.box.lo[static_cast<std::size_t>(a)] >> f.box.hi[static_cast<std::size_t>(a)])) fail("bad box bounds line");
+      if (!(ss >> f.box.lo[static_cast<std::size_t>(a)] >> f.box.hi[static_cast<std::size_t>(a)]))
+        fail("bad box bounds line");
     }
     if (!next() || line.rfind("ITEM: ATOMS", 0) != 0) fail("expected 'ITEM: ATOMS'");
     {
@@ -87,8 +90,11 @@ Particles particles_from_frame(const DumpFrame& f, const std::string& file,
   const std::size_t n = f.atoms();
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
-  auto col = [&](const char* name) { return f.column(name) >= 0 ? &f.values[static_cast<std::size_t>(f.column(name))] : nullptr; };
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return id[a] < id[b]; });
+  auto col = [&](const char* name) {
+    return f.column(name) >= 0 ? &f.values[static_cast<std::size_t>(f.column(name))] : nullptr;
+  };
   const auto& x = f.require("x", file);
   const auto& y = f.require("y", file);
   const auto& z = f.require("z", file);
@@ -103,7 +109,9 @@ Particles particles_from_frame(const DumpFrame& f, const std::string& file,
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t a = order[k];
     const double r = radius[a];
-    if (!(r > 0)) throw std::runtime_error(file + ": atom id " + std::to_string(static_cast<long long>(id[a])) + " has radius " + std::to_string(r) + " (must be > 0)");
+    if (!(r > 0))
+      throw std::runtime_error(file + ": atom id " + std::to_string(static_cast<long long>(id[a])) +
+                               " has radius " + std::to_string(r) + " (must be > 0)");
     const int t = type ? static_cast<int>((*type)[a]) : 1;
     const double m = mass ? (*mass)[a] : 8.0 * r * r * r;  // rho_s = 6/pi: m = d^3
     std::uint32_t fl = 0;
@@ -123,16 +131,19 @@ void write_dump(std::ostream& out, const Particles& p, const Box& box, std::int6
   const std::size_t n = p.size();
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
   out << "ITEM: TIMESTEP\n" << timestep << "\nITEM: NUMBER OF ATOMS\n" << n << "\nITEM: BOX BOUNDS";
   for (int a = 0; a < 3; ++a) out << (box.periodic[static_cast<std::size_t>(a)] ? " pp" : " ff");
   out << "\n";
   char buf[640];
   for (int a = 0; a < 3; ++a) {
-    std::snprintf(buf, sizeof buf, "%.17g %.17g\n", box.lo[static_cast<std::size_t>(a)], box.hi[static_cast<std::size_t>(a)]);
+    std::snprintf(buf, sizeof buf, "%.17g %.17g\n", box.lo[static_cast<std::size_t>(a)],
+                  box.hi[static_cast<std::size_t>(a)]);
     out << buf;
   }
-  out << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius mass fx fy fz tqx tqy tqz\n";
+  out << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius mass fx fy fz tqx tqy "
+         "tqz\n";
   for (std::size_t k : order) {
     std::snprintf(buf, sizeof buf,
                   "%lld %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "

@@ -14,8 +14,8 @@ struct LatticeSpec {
   double spacing = 1.25;                  // lattice constant, > largest diameter
   std::array<double, 3> origin{0, 0, 0};  // centre of the first site is origin + spacing/2
   double d_min = 0.8, d_max = 1.2;
-  double jitter = 0.0;                    // uniform displacement of each site, +-jitter
-  double speed = 0.0;                     // initial velocities uniform in +-speed
+  double jitter = 0.0;  // uniform displacement of each site, +-jitter
+  double speed = 0.0;   // initial velocities uniform in +-speed
   std::uint64_t seed = 1;
   std::int64_t first_id = 1;
 };

@@ -1,7 +1,7 @@
 #include "core/neighbor_list.hpp"
 
-#include <algorithm>
 #include <omp.h>
+#include <algorithm>
 
 #include "core/particles.hpp"
 
@@ -10,8 +10,8 @@ namespace forceline::core {
 namespace {
 
 // Collects the neighbours of rows [begin, end) into `js`, counts into `counts`.
-void collect_rows(const CellGrid& grid, const NeighborInput& in, std::size_t begin,
-                  std::size_t end, std::vector<std::int32_t>& js, std::int32_t* counts) {
+void collect_rows(const CellGrid& grid, const NeighborInput& in, std::size_t begin, std::size_t end,
+                  std::vector<std::int32_t>& js, std::int32_t* counts) {
   const auto& dims = grid.dims();
   const auto start = grid.start();
   const Box& box = *in.box;
@@ -28,18 +28,25 @@ void collect_rows(const CellGrid& grid, const NeighborInput& in, std::size_t beg
     const std::size_t before = js.size();
     for (int oz : grid.stencil(2)) {
       int cz = iz + oz;
-      if (grid.periodic(2)) cz = (cz + dims[2]) % dims[2];
-      else if (cz < 0 || cz >= dims[2]) continue;
+      if (grid.periodic(2))
+        cz = (cz + dims[2]) % dims[2];
+      else if (cz < 0 || cz >= dims[2])
+        continue;
       for (int oy : grid.stencil(1)) {
         int cy = iy + oy;
-        if (grid.periodic(1)) cy = (cy + dims[1]) % dims[1];
-        else if (cy < 0 || cy >= dims[1]) continue;
+        if (grid.periodic(1))
+          cy = (cy + dims[1]) % dims[1];
+        else if (cy < 0 || cy >= dims[1])
+          continue;
         for (int ox : grid.stencil(0)) {
           int cx = ix + ox;
-          if (grid.periodic(0)) cx = (cx + dims[0]) % dims[0];
-          else if (cx < 0 || cx >= dims[0]) continue;
+          if (grid.periodic(0))
+            cx = (cx + dims[0]) % dims[0];
+          else if (cx < 0 || cx >= dims[0])
+            continue;
           const auto cell = static_cast<std::size_t>(grid.flat(cx, cy, cz));
-          const std::int32_t jb = std::max<std::int32_t>(start[cell], static_cast<std::int32_t>(i) + 1);
+          const std::int32_t jb =
+              std::max<std::int32_t>(start[cell], static_cast<std::int32_t>(i) + 1);
           const std::int32_t je = start[cell + 1];
           for (std::int32_t j = jb; j < je; ++j) {
             if (frozen_i && (in.flags[static_cast<std::size_t>(j)] & kFrozen)) continue;
@@ -75,11 +82,14 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
   std::swap(cur_, old_);
   const std::size_t n = in.x.size();
   threads = std::max(1, threads);
-  if (static_cast<int>(thread_j_.size()) < threads) thread_j_.resize(static_cast<std::size_t>(threads));
+  if (static_cast<int>(thread_j_.size()) < threads)
+    thread_j_.resize(static_cast<std::size_t>(threads));
   counts_.resize(n);
 
   // rows split evenly by count for the build itself
-  auto chunk = [&](int t) { return std::pair<std::size_t, std::size_t>{n * t / threads, n * (t + 1) / threads}; };
+  auto chunk = [&](int t) {
+    return std::pair<std::size_t, std::size_t>{n * t / threads, n * (t + 1) / threads};
+  };
   if (threads == 1) {
     collect_rows(grid, in, 0, n, thread_j_[0], counts_.data());
   } else {
@@ -100,8 +110,8 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
   cur_.s2.resize(npairs);
   for (int t = 0; t < threads; ++t) {
     const auto b = chunk(t).first;
-    std::copy(thread_j_[static_cast<std::size_t>(t)].begin(), thread_j_[static_cast<std::size_t>(t)].end(),
-              cur_.j.begin() + cur_.offsets[b]);
+    std::copy(thread_j_[static_cast<std::size_t>(t)].begin(),
+              thread_j_[static_cast<std::size_t>(t)].end(), cur_.j.begin() + cur_.offsets[b]);
   }
 
   // carry the history of surviving pairs (copy, or negate if i and j swapped roles)
@@ -159,7 +169,8 @@ void NeighborList::partition(int threads) {
   partition_.assign(static_cast<std::size_t>(threads) + 1, 0);
   std::size_t row = 0;
   for (int t = 1; t < threads; ++t) {
-    const auto target = static_cast<std::int32_t>(npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads));
+    const auto target = static_cast<std::int32_t>(npairs * static_cast<std::size_t>(t) /
+                                                  static_cast<std::size_t>(threads));
     while (row < n && cur_.offsets[row] < target) ++row;
     partition_[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
   }

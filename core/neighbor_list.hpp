@@ -16,7 +16,7 @@ namespace forceline::core {
 struct NeighborRows {
   std::vector<std::int32_t> offsets;  // row i is [offsets[i], offsets[i+1])
   std::vector<std::int32_t> j;
-  std::vector<double> s0, s1, s2;     // shear history of each listed pair
+  std::vector<double> s0, s1, s2;  // shear history of each listed pair
 
   std::size_t rows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
   std::size_t pairs() const { return j.size(); }

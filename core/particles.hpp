@@ -45,7 +45,9 @@ struct Particles {
   FORCELINE_PARTICLE_FIELDS(FORCELINE_DECLARE_FIELD)
 #undef FORCELINE_DECLARE_FIELD
 
-  std::size_t size() const { return x.size(); }
+  std::size_t size() const {
+    return x.size();
+  }
 
   // Calls f(name, vector&, checkpointed) for every field, in declaration order.
   template <class F>
@@ -85,7 +87,9 @@ struct Particles {
     return i;
   }
 
-  bool frozen(std::size_t i) const { return flags[i] & kFrozen; }
+  bool frozen(std::size_t i) const {
+    return flags[i] & kFrozen;
+  }
 
   // New order: element k of every field becomes old element order[k]. `scratch` is a
   // reusable buffer so the step loop does not allocate.

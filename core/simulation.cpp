@@ -1,9 +1,9 @@
 #include "core/simulation.hpp"
 
+#include <omp.h>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <omp.h>
 #include <sstream>
 
 namespace forceline::core {
@@ -76,7 +76,8 @@ Simulation::Simulation(SimulationConfig config, Particles particles, const Dynam
   ref_ = s.reference;
   prev_index_ = s.prev_index;
   for (std::size_t w = 0; w < wall_hist_.size(); ++w) {
-    if (s.wall_shear[w].size() != 3 * n) throw std::invalid_argument("checkpoint wall history does not match the particles");
+    if (s.wall_shear[w].size() != 3 * n)
+      throw std::invalid_argument("checkpoint wall history does not match the particles");
     for (std::size_t i = 0; i < n; ++i) {
       wall_hist_[w].s0[i] = s.wall_shear[w][3 * i];
       wall_hist_[w].s1[i] = s.wall_shear[w][3 * i + 1];
@@ -109,7 +110,8 @@ void Simulation::remove_particles(const std::vector<unsigned char>& keep) {
   if (order.size() == p_.size()) return;
   p_.permute(order, scratch_);
   std::vector<std::int32_t> prev(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) prev[k] = prev_index_[static_cast<std::size_t>(order[k])];
+  for (std::size_t k = 0; k < order.size(); ++k)
+    prev[k] = prev_index_[static_cast<std::size_t>(order[k])];
   prev_index_.swap(prev);
   for (auto& h : wall_hist_) {
     permute_array(h.s0, order, scratch_);
@@ -139,7 +141,8 @@ void Simulation::rebuild() {
   for (int a = 0; a < 3; ++a)
     if (box.periodic[a] && box.length(a) <= 2 * cell_cut_) {
       std::ostringstream m;
-      m << "periodic axis " << "xyz"[a] << " of length " << box.length(a)
+      m << "periodic axis "
+        << "xyz"[a] << " of length " << box.length(a)
         << " is not longer than twice the neighbour cutoff " << cell_cut_;
       throw std::invalid_argument(m.str());
     }
@@ -152,7 +155,8 @@ void Simulation::rebuild() {
     permute_array(h.s2, order, scratch_);
   }
   order_scratch_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) order_scratch_[k] = prev_index_[static_cast<std::size_t>(order[k])];
+  for (std::size_t k = 0; k < n; ++k)
+    order_scratch_[k] = prev_index_[static_cast<std::size_t>(order[k])];
   NeighborInput in{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin};
   nlist_.build(grid_, in, order_scratch_, cfg_.threads);
   prev_index_.resize(n);
@@ -343,22 +347,27 @@ void Simulation::pair_forces(bool update_history) {
       const int t = omp_get_thread_num();
       double* b[6];
       if (t == 0) {
-        b[0] = p_.fx.data(); b[1] = p_.fy.data(); b[2] = p_.fz.data();
-        b[3] = p_.tx.data(); b[4] = p_.ty.data(); b[5] = p_.tz.data();
+        b[0] = p_.fx.data();
+        b[1] = p_.fy.data();
+        b[2] = p_.fz.data();
+        b[3] = p_.tx.data();
+        b[4] = p_.ty.data();
+        b[5] = p_.tz.data();
       } else {
         auto& buf = thread_buf_[static_cast<std::size_t>(t)];
         buf.assign(6 * n, 0.0);
         for (int c = 0; c < 6; ++c) b[c] = buf.data() + static_cast<std::size_t>(c) * n;
       }
       pair_rows<Law, Record>(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
-                             static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]),
-                             b[0], b[1], b[2], b[3], b[4], b[5], update_history,
+                             static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0],
+                             b[1], b[2], b[3], b[4], b[5], update_history,
                              tmax[static_cast<std::size_t>(t)], tpair[static_cast<std::size_t>(t)]);
 #pragma omp barrier
       // reduce in thread order: deterministic for a fixed thread count
       const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
       const std::size_t hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
-      double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
+      double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
+                      p_.tx.data(), p_.ty.data(), p_.tz.data()};
       for (int u = 1; u < T; ++u) {
         const double* src = thread_buf_[static_cast<std::size_t>(u)].data();
         for (int c = 0; c < 6; ++c) {
@@ -387,9 +396,10 @@ void Simulation::wall_forces(bool update_history) {
   for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
     const Wall& wall = cfg_.walls[w];
     WallHistory& h = wall_hist_[w];
-    const double vwall[3] = {wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
-                             wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
-                             wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
+    const double vwall[3] = {
+        wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
+        wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
+        wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
     auto& partial = wall_partial_;  // member buffer: no allocation in the step loop
     partial.assign(static_cast<std::size_t>(T), {0, 0, 0});
     std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
@@ -449,7 +459,9 @@ void Simulation::wall_forces(bool update_history) {
     });
     wall_force_[w] = {0, 0, 0};
     for (int t = 0; t < T; ++t)
-      for (int a = 0; a < 3; ++a) wall_force_[w][static_cast<std::size_t>(a)] += partial[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
+      for (int a = 0; a < 3; ++a)
+        wall_force_[w][static_cast<std::size_t>(a)] +=
+            partial[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
     if constexpr (Record)
       for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
   }
@@ -520,7 +532,8 @@ void Simulation::check_guard() const {
     const auto k = static_cast<std::size_t>(max_overlap_pair_);
     const auto j = static_cast<std::size_t>(nb.j[k]);
     const auto row = static_cast<std::size_t>(
-        std::upper_bound(nb.offsets.begin(), nb.offsets.end(), max_overlap_pair_) - nb.offsets.begin() - 1);
+        std::upper_bound(nb.offsets.begin(), nb.offsets.end(), max_overlap_pair_) -
+        nb.offsets.begin() - 1);
     std::ostringstream m;
     m << "step " << step_ << ": overlap " << max_overlap_ << " d_p between particles id "
       << p_.id[row] << " and id " << p_.id[j] << " exceeds the guard " << cfg_.max_overlap

@@ -26,8 +26,8 @@ struct SimulationConfig {
   std::array<double, 3> gravity{0, 0, -1};  // acceleration on mobile particles
   Box box;
   std::vector<Wall> walls;
-  int threads = 1;                          // OpenMP threads inside this realisation
-  double max_overlap = 0.1;                 // blow-up guard: largest overlap allowed, in d_p
+  int threads = 1;           // OpenMP threads inside this realisation
+  double max_overlap = 0.1;  // blow-up guard: largest overlap allowed, in d_p
 };
 
 // A NaN or a runaway overlap: the message names step, particle and cause.
@@ -78,7 +78,10 @@ class Simulation {
   std::vector<Wall>& walls() { return cfg_.walls; }
   std::int64_t step_count() const { return step_; }
   double time() const { return time_; }
-  void set_clock(std::int64_t step, double time) { step_ = step; time_ = time; }
+  void set_clock(std::int64_t step, double time) {
+    step_ = step;
+    time_ = time;
+  }
   const PhaseTimers& timers() const { return timers_; }
   PhaseTimers& timers() { return timers_; }
   const NeighborRows& neighbors() const { return nlist_.rows(); }
@@ -126,10 +129,10 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
   template <ContactLaw Law, bool Record>
-  void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
-                 double* __restrict fy, double* __restrict fz, double* __restrict tx,
-                 double* __restrict ty, double* __restrict tz, bool update_history,
-                 double& max_ov, std::int32_t& max_pair);
+  void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx, double* __restrict fy,
+                 double* __restrict fz, double* __restrict tx, double* __restrict ty,
+                 double* __restrict tz, bool update_history, double& max_ov,
+                 std::int32_t& max_pair);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
@@ -147,10 +150,10 @@ class Simulation {
   std::vector<std::int32_t> prev_index_;
   std::vector<std::int32_t> order_scratch_;
   std::vector<unsigned char> scratch_;
-  std::vector<std::vector<double>> thread_buf_;  // per-thread force/torque (6 x n), t >= 1
-  std::vector<double> thread_max_ov_;                 // per-thread largest overlap
-  std::vector<std::int32_t> thread_max_pair_;         // and its pair
-  std::vector<std::array<double, 3>> wall_partial_;   // per-thread wall force sums
+  std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque (6 x n), t >= 1
+  std::vector<double> thread_max_ov_;                // per-thread largest overlap
+  std::vector<std::int32_t> thread_max_pair_;        // and its pair
+  std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;

@@ -14,8 +14,8 @@ enum class WallKind { plane, cylinder };
 
 struct Wall {
   WallKind kind = WallKind::plane;
-  std::string name;     // for loads and messages ("floor", "left", "tube")
-  double mu = 0.5;      // wall friction; 0 = frictionless
+  std::string name;  // for loads and messages ("floor", "left", "tube")
+  double mu = 0.5;   // wall friction; 0 = frictionless
   // plane: normal to `axis`, at `position` (LAMMPS xplane/yplane/zplane)
   int axis = 2;
   double position = 0.0;
@@ -55,8 +55,10 @@ inline bool wall_separation(const Wall& w, double x, double y, double z, double 
   const double drho = delxy - w.radius;  // < 0 inside
   if (std::fabs(drho) > R || delxy == 0.0) return false;
   double dzz = 0.0;
-  if (z < w.zlo) dzz = z - w.zlo;
-  else if (z > w.zhi) dzz = z - w.zhi;
+  if (z < w.zlo)
+    dzz = z - w.zlo;
+  else if (z > w.zhi)
+    dzz = z - w.zhi;
   if (dzz * dzz + drho * drho > R * R) return false;
   dx = drho / delxy * ox;
   dy = drho / delxy * oy;

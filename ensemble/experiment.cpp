@@ -96,7 +96,9 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
   if (e.planar) {
     if (e.model.box.periodic[1]) r.fail("box", "a 2-D experiment cannot be periodic in y");
     if (!(e.model.box.lo[1] <= -0.6 && e.model.box.hi[1] >= 0.6))
-      r.fail("box", "a 2-D experiment's box must contain the plane y = 0 with room for the grains (y from <= -0.6 to >= 0.6)");
+      r.fail("box",
+             "a 2-D experiment's box must contain the plane y = 0 with room for the grains (y from "
+             "<= -0.6 to >= 0.6)");
   }
   // walls must not coincide and planes must lie in the box
   for (std::size_t a = 0; a < e.model.walls.size(); ++a) {
@@ -110,10 +112,12 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
       const auto& u = e.model.walls[b];
       const bool same_plane = w.kind == core::WallKind::plane && u.kind == core::WallKind::plane &&
                               w.axis == u.axis && std::fabs(w.position - u.position) < 1.0;
-      const bool same_cyl = w.kind == core::WallKind::cylinder && u.kind == core::WallKind::cylinder &&
+      const bool same_cyl = w.kind == core::WallKind::cylinder &&
+                            u.kind == core::WallKind::cylinder &&
                             std::fabs(w.radius - u.radius) < 1.0 && w.cx == u.cx && w.cy == u.cy;
       if (same_plane || same_cyl)
-        r.fail("walls/" + std::to_string(b), "overlaps wall " + std::to_string(a) + " (closer than one diameter)");
+        r.fail("walls/" + std::to_string(b),
+               "overlaps wall " + std::to_string(a) + " (closer than one diameter)");
     }
   }
 
@@ -129,7 +133,8 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     base.x1 = x.second;
     base.y0 = y.first;
     base.y1 = y.second;
-    if (base.top - base.diameter < e.model.box.lo[2]) b.fail("top", "the base's spheres reach below the box");
+    if (base.top - base.diameter < e.model.box.lo[2])
+      b.fail("top", "the base's spheres reach below the box");
     b.finish();
     e.base = base;
   }
@@ -138,7 +143,8 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
       BumpySideWall s;
       s.inner = w.number("inner");
       const std::int64_t side = w.integer("side");
-      if (side != 1 && side != -1) w.fail("side", "must be +1 (wall on the right) or -1 (on the left)");
+      if (side != 1 && side != -1)
+        w.fail("side", "must be +1 (wall on the right) or -1 (on the left)");
       s.side = static_cast<int>(side);
       s.diameter = w.positive("diameter", 1.0);
       const auto y = read_range(w, "y", {e.model.box.lo[1], e.model.box.hi[1]});
@@ -157,9 +163,11 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.deposition.region = read_region(reg, e.planar);
     e.deposition.planar = e.planar;
     e.deposition.solid_fraction = d.positive("solid_fraction");
-    if (e.deposition.solid_fraction > 0.5) d.fail("solid_fraction", "random placement cannot exceed ~0.5 (2-D: ~0.5 area fraction)");
+    if (e.deposition.solid_fraction > 0.5)
+      d.fail("solid_fraction", "random placement cannot exceed ~0.5 (2-D: ~0.5 area fraction)");
     const auto dm = d.numbers("diameter", 2, {0.8, 1.2});
-    if (!(dm[0] > 0) || dm[1] < dm[0]) d.fail("diameter", "expected [dmin, dmax] with 0 < dmin <= dmax");
+    if (!(dm[0] > 0) || dm[1] < dm[0])
+      d.fail("diameter", "expected [dmin, dmax] with 0 < dmin <= dmax");
     e.deposition.d_min = dm[0];
     e.deposition.d_max = dm[1];
     e.deposition.count = d.integer("count");
@@ -283,9 +291,8 @@ RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index)
   check_steps_ = std::max<std::int64_t>(1, std::llround(e.check_interval / e.model.dt));
 }
 
-RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index,
-                                     core::Simulation sim, core::Depositor dep,
-                                     RunProgress progress)
+RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index, core::Simulation sim,
+                                     core::Depositor dep, RunProgress progress)
     : e_(e),
       index_(index),
       seed_(realisation_seed(e.seed, index)),
@@ -307,7 +314,8 @@ bool RealisationRunner::check() {
   }
   if (e_.deletion) g.removed += static_cast<std::int64_t>(core::apply_deletion(sim_, *e_.deletion));
   const auto mobile = static_cast<std::int64_t>(sim_.mobile_count());
-  if (g.stage == 0 && !g.pouring_done && e_.level_window > 0 && t - g.level_time >= e_.level_window) {
+  if (g.stage == 0 && !g.pouring_done && e_.level_window > 0 &&
+      t - g.level_time >= e_.level_window) {
     // piles: pour until the retained count grows by less than level_growth over a window
     if (g.level_count > 0 && mobile < static_cast<double>(g.level_count) * (1 + e_.level_growth))
       g.pouring_done = true;
@@ -322,7 +330,8 @@ bool RealisationRunner::check() {
     // the lift ends when the rim has left the grains (above every mobile particle's top)
     auto& walls = sim_.walls();
     const auto& lift = e_.lifts[static_cast<std::size_t>(g.stage - 1)];
-    auto it = std::find_if(walls.begin(), walls.end(), [&](const core::Wall& w) { return w.name == lift.wall; });
+    auto it = std::find_if(walls.begin(), walls.end(),
+                           [&](const core::Wall& w) { return w.name == lift.wall; });
     double top = -1e300;
     const auto& p = sim_.particles();
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -390,13 +399,14 @@ RealisationResult RealisationRunner::run(const CheckFn& on_check) {
 }
 
 std::string RealisationRunner::status_line() const {
-  const char* phase = progress_.finished ? (progress_.is_static ? "static" : "stopped")
-                      : progress_.lifting ? "lifting tube"
+  const char* phase = progress_.finished        ? (progress_.is_static ? "static" : "stopped")
+                      : progress_.lifting       ? "lifting tube"
                       : !progress_.pouring_done ? "depositing"
                                                 : "settling";
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "realisation %lld | %s | inserted %lld/%lld | retained %zu | t = %.2f | KE/N = %.2e (static < %.0e)",
+                "realisation %lld | %s | inserted %lld/%lld | retained %zu | t = %.2f | KE/N = "
+                "%.2e (static < %.0e)",
                 static_cast<long long>(index_), phase, static_cast<long long>(dep_.inserted()),
                 static_cast<long long>(e_.deposition.count), sim_.mobile_count(), sim_.time(),
                 last_ke_, e_.static_threshold);

@@ -16,9 +16,9 @@
 namespace forceline::ensemble {
 
 struct BumpyBase {
-  double top = 0.0;                        // reference plane: the spheres' tops
-  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;   // rectangle covered
-  double disk_radius = 0;                  // > 0: a disk about the axis instead
+  double top = 0.0;                       // reference plane: the spheres' tops
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  // rectangle covered
+  double disk_radius = 0;                 // > 0: a disk about the axis instead
   double diameter = 1.0;
 };
 struct BumpySideWall {
@@ -28,17 +28,17 @@ struct BumpySideWall {
   double diameter = 1.0;
 };
 struct LiftStage {
-  std::string wall;        // name of a cylinder wall
-  double velocity = 0.8;   // sqrt(g d_p)
+  std::string wall;       // name of a cylinder wall
+  double velocity = 0.8;  // sqrt(g d_p)
 };
 
 struct Experiment {
-  std::string file;           // where it was read from (for messages)
+  std::string file;  // where it was read from (for messages)
   std::string name;
-  std::string geometry;       // "pile", "silo", "cylindrical_silo", "bed"
-  nlohmann::json source;      // the JSON as read, stored with every state
-  double scale = 1.0;         // geometric scale relative to the paper's case
-  bool planar = false;        // 2-D monolayer in y = 0
+  std::string geometry;   // "pile", "silo", "cylindrical_silo", "bed"
+  nlohmann::json source;  // the JSON as read, stored with every state
+  double scale = 1.0;     // geometric scale relative to the paper's case
+  bool planar = false;    // 2-D monolayer in y = 0
   std::uint64_t seed = 1;
   core::SimulationConfig model;
   std::optional<BumpyBase> base;
@@ -72,7 +72,7 @@ core::Particles initial_particles(const Experiment& e, std::int64_t& next_id);
 // The progress of one realisation, enough to resume it bitwise (with the simulation's
 // particles and DynamicState, and the depositor's state).
 struct RunProgress {
-  int stage = 0;                 // 0: deposit; 1..: lift stages, then final static
+  int stage = 0;  // 0: deposit; 1..: lift stages, then final static
   bool lifting = false;
   bool pouring_done = false;     // levelled off (piles)
   double level_time = 0;         // start of the current levelling window

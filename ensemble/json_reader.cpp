@@ -114,11 +114,14 @@ std::string JsonReader::choice(const std::string& key, const std::vector<std::st
 }
 std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size) {
   const auto& v = at(key);
-  if (!v.is_array()) fail(key, "expected an array of " + std::to_string(size) + " numbers, got " + type_name(v));
-  if (size && v.size() != size) fail(key, "expected " + std::to_string(size) + " numbers, got " + std::to_string(v.size()));
+  if (!v.is_array())
+    fail(key, "expected an array of " + std::to_string(size) + " numbers, got " + type_name(v));
+  if (size && v.size() != size)
+    fail(key, "expected " + std::to_string(size) + " numbers, got " + std::to_string(v.size()));
   std::vector<double> out;
   for (std::size_t k = 0; k < v.size(); ++k) {
-    if (!v[k].is_number()) fail(key + "/" + std::to_string(k), "expected a number, got " + type_name(v[k]));
+    if (!v[k].is_number())
+      fail(key + "/" + std::to_string(k), "expected a number, got " + type_name(v[k]));
     out.push_back(v[k].get<double>());
     if (!std::isfinite(out.back())) fail(key + "/" + std::to_string(k), "must be finite");
   }
@@ -139,7 +142,8 @@ std::vector<JsonReader> JsonReader::array_of_objects(const std::string& key) {
   if (!v.is_array()) fail(key, "expected an array, got " + type_name(v));
   std::vector<JsonReader> out;
   for (std::size_t k = 0; k < v.size(); ++k) {
-    if (!v[k].is_object()) fail(key + "/" + std::to_string(k), "expected an object, got " + type_name(v[k]));
+    if (!v[k].is_object())
+      fail(key + "/" + std::to_string(k), "expected an object, got " + type_name(v[k]));
     out.emplace_back(v[k], file_, path_ + "/" + key + "/" + std::to_string(k));
   }
   return out;

@@ -55,7 +55,8 @@ core::SimulationConfig read_simulation_config(JsonReader& r) {
     }
     b.mark_read("periodic");
     for (std::size_t a = 0; a < 3; ++a) {
-      if (!(hi[a] > lo[a])) b.fail("hi", "hi must exceed lo on every axis (axis " + std::string(1, "xyz"[a]) + ")");
+      if (!(hi[a] > lo[a]))
+        b.fail("hi", "hi must exceed lo on every axis (axis " + std::string(1, "xyz"[a]) + ")");
       c.box.lo[a] = lo[a];
       c.box.hi[a] = hi[a];
       c.box.periodic[a] = per[a] != 0;

@@ -8,7 +8,9 @@
 namespace forceline::test {
 
 // Mass of a sphere of radius r at the solid density 6/pi (m_p = 1 for d_p = 1).
-inline double sphere_mass(double r) { return 8.0 * r * r * r; }
+inline double sphere_mass(double r) {
+  return 8.0 * r * r * r;
+}
 
 // Silbert 2001 parameters with the given law; gravity off unless asked.
 inline core::SimulationConfig silbert_config(core::ContactLaw law = core::ContactLaw::hooke) {
@@ -47,9 +49,9 @@ inline core::Particles lattice_cluster(int nx, int ny, int nz, double a, double 
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
         const double r = 0.5 * diam(rng);
-        const std::size_t q = p.add(id++, lo[0] + (i + 0.5) * a + jit(rng),
-                                    lo[1] + (j + 0.5) * a + jit(rng),
-                                    lo[2] + (k + 0.5) * a + jit(rng), r, sphere_mass(r));
+        const std::size_t q =
+            p.add(id++, lo[0] + (i + 0.5) * a + jit(rng), lo[1] + (j + 0.5) * a + jit(rng),
+                  lo[2] + (k + 0.5) * a + jit(rng), r, sphere_mass(r));
         p.vx[q] = vel(rng);
         p.vy[q] = vel(rng);
         p.vz[q] = vel(rng);

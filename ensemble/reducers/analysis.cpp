@@ -26,7 +26,8 @@ ContactNetwork network_from_state(const ParticleState& s) {
   n.planar = s.planar;
   for (const auto& w : s.walls) n.wall_names.push_back(w.name);
   n.gravity = 1.0;
-  if (s.provenance.experiment.contains("gravity")) n.gravity = -s.provenance.experiment["gravity"][2].get<double>();
+  if (s.provenance.experiment.contains("gravity"))
+    n.gravity = -s.provenance.experiment["gravity"][2].get<double>();
   for (const auto& c : s.contacts) {
     n.a.push_back(c.i);
     n.b.push_back(c.j);
@@ -56,9 +57,9 @@ BinGrid make_grid(const Experiment& e, double bin) {
   g.dz = bin;
   const double base = e.base ? e.base->top : 0.0;
   const auto& box = e.model.box;
-  double extent = g.axisymmetric
-                      ? std::max({box.hi[0] - e.axis_x, e.axis_x - box.lo[0], box.hi[1] - e.axis_y, e.axis_y - box.lo[1]})
-                      : std::max(box.hi[0] - e.axis_x, e.axis_x - box.lo[0]);
+  double extent = g.axisymmetric ? std::max({box.hi[0] - e.axis_x, e.axis_x - box.lo[0],
+                                             box.hi[1] - e.axis_y, e.axis_y - box.lo[1]})
+                                 : std::max(box.hi[0] - e.axis_x, e.axis_x - box.lo[0]);
   const double height = box.hi[2] - base;
   // the lateral span ends on the reference planes where the experiment has them (silo walls:
   // the side walls' inner planes; piles: the deletion radius), with bins fitted to it
@@ -66,8 +67,10 @@ BinGrid make_grid(const Experiment& e, double bin) {
   for (const auto& w : e.side_walls) span = std::max(span, std::fabs(w.inner - e.axis_x));
   if (!e.side_walls.empty()) span = std::fabs(e.side_walls.front().inner - e.axis_x);
   for (const auto& w : e.model.walls)
-    if (w.kind == core::WallKind::plane && w.axis == 0) span = std::fabs(w.position - e.axis_x);
-    else if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) span = w.radius;
+    if (w.kind == core::WallKind::plane && w.axis == 0)
+      span = std::fabs(w.position - e.axis_x);
+    else if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo))
+      span = w.radius;
   if (e.deletion && e.deletion->radial) span = e.deletion->radius;
   const double full = g.axisymmetric ? span : 2 * span;
   g.nc = std::max(1, static_cast<int>(std::lround(full / bin)));
@@ -99,7 +102,8 @@ Profile mean_profile(const std::vector<std::vector<double>>& per_state,
     }
     p.value[q] = s / m;
     const double var = m > 1 ? (s2 - s * s / m) / (m - 1) : 0.0;
-    p.stderr_[q] = m > 1 ? std::sqrt(std::max(0.0, var) / m) : std::numeric_limits<double>::quiet_NaN();
+    p.stderr_[q] =
+        m > 1 ? std::sqrt(std::max(0.0, var) / m) : std::numeric_limits<double>::quiet_NaN();
   }
   return p;
 }
@@ -122,7 +126,8 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
   r.tractions.period = e.planar ? 1.0 : e.model.box.length(1);
   r.tractions.perimeter = 2 * r.tractions.period;
   for (const auto& w : e.model.walls)  // a cylindrical silo: the outer wall's circumference
-    if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) r.tractions.perimeter = 2 * M_PI * w.radius;
+    if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo))
+      r.tractions.perimeter = 2 * M_PI * w.radius;
   r.tractions.resize();
   std::vector<double> var_x, var_y;
   std::vector<std::int64_t> groups;
@@ -158,7 +163,8 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     std::vector<std::int32_t> mobile;
     for (const auto i : g.order) mobile.push_back(i);
     std::vector<std::int32_t> starts;
-    const std::size_t stride = std::max<std::size_t>(1, mobile.size() / static_cast<std::size_t>(opt.max_starts));
+    const std::size_t stride =
+        std::max<std::size_t>(1, mobile.size() / static_cast<std::size_t>(opt.max_starts));
     for (std::size_t q = 0; q < mobile.size(); q += stride) starts.push_back(mobile[q]);
     const Walks w = monte_carlo_walks(n, g, starts, opt.walks_per_start,
                                       realisation_seed(opt.seed, st.provenance.realisation));
@@ -182,7 +188,8 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
   // fill height H: top of the highest bin holding grains (from the merged sums)
   for (int k = 0; k < grid.nz; ++k)
     for (int i = 0; i < grid.nc; ++i)
-      if (r.fields.particles[static_cast<std::size_t>(k * grid.nc + i)] > 0) r.height = (k + 1) * grid.dz;
+      if (r.fields.particles[static_cast<std::size_t>(k * grid.nc + i)] > 0)
+        r.height = (k + 1) * grid.dz;
   const double height = r.height;
   const double fit_lo = opt.fit_lo >= 0 ? opt.fit_lo : 0.1 * height;
   const double fit_hi = opt.fit_hi >= 0 ? opt.fit_hi : 0.6 * height;
@@ -214,8 +221,10 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
   }
   // u(c) over the depth window (depth = H - height above the base)
   r.u_profile.coordinate.resize(static_cast<std::size_t>(grid.nc));
-  r.u_profile.value.assign(static_cast<std::size_t>(grid.nc), std::numeric_limits<double>::quiet_NaN());
-  r.u_profile.stderr_.assign(static_cast<std::size_t>(grid.nc), std::numeric_limits<double>::quiet_NaN());
+  r.u_profile.value.assign(static_cast<std::size_t>(grid.nc),
+                           std::numeric_limits<double>::quiet_NaN());
+  r.u_profile.stderr_.assign(static_cast<std::size_t>(grid.nc),
+                             std::numeric_limits<double>::quiet_NaN());
   for (int i = 0; i < grid.nc; ++i) {
     r.u_profile.coordinate[static_cast<std::size_t>(i)] = grid.centre_c(i);
     double sdx = 0, sdz = 0;
@@ -229,13 +238,17 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     if (sdz > 0) r.u_profile.value[static_cast<std::size_t>(i)] = sdx / sdz;
   }
   // lines from seeds along the top, one per lateral bin
-  const auto lc = Fields::mean(r.fields.line_c, r.fields.line_n), lz = Fields::mean(r.fields.line_z, r.fields.line_n);
-  const auto wc = Fields::mean(r.fields.rw_c, r.fields.rw_n), wz = Fields::mean(r.fields.rw_z, r.fields.rw_n);
+  const auto lc = Fields::mean(r.fields.line_c, r.fields.line_n),
+             lz = Fields::mean(r.fields.line_z, r.fields.line_n);
+  const auto wc = Fields::mean(r.fields.rw_c, r.fields.rw_n),
+             wz = Fields::mean(r.fields.rw_z, r.fields.rw_n);
   for (int i = 0; i < grid.nc; ++i) {
     // the seed: the highest bin centre of this column with data
     for (int k = grid.nz - 1; k >= 0; --k) {
       const auto b = static_cast<std::size_t>(k * grid.nc + i);
-      if (r.fields.line_n[b] == 0 || (k + 1 < grid.nz && r.fields.line_n[b + static_cast<std::size_t>(grid.nc)] > 0)) continue;
+      if (r.fields.line_n[b] == 0 ||
+          (k + 1 < grid.nz && r.fields.line_n[b + static_cast<std::size_t>(grid.nc)] > 0))
+        continue;
       r.force_lines.push_back(trace_line(grid, lc, lz, grid.centre_c(i), grid.centre_z(k)));
       r.rw_lines.push_back(trace_line(grid, wc, wz, grid.centre_c(i), grid.centre_z(k)));
       break;
@@ -251,8 +264,10 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     cc[static_cast<std::size_t>(i)] = g.centre_c(i);
     area[static_cast<std::size_t>(i)] = r.tractions.base_area(i, r.planar);
   }
-  std::vector<double> zc(static_cast<std::size_t>(r.tractions.wall_nz)), warea(zc.size(), r.tractions.wall_area());
-  for (std::size_t k = 0; k < zc.size(); ++k) zc[k] = (static_cast<double>(k) + 0.5) * r.tractions.wall_dz;
+  std::vector<double> zc(static_cast<std::size_t>(r.tractions.wall_nz)),
+      warea(zc.size(), r.tractions.wall_area());
+  for (std::size_t k = 0; k < zc.size(); ++k)
+    zc[k] = (static_cast<double>(k) + 0.5) * r.tractions.wall_dz;
   const Profile base_zz = mean_profile(r.base_zz, cc, area);
   const Profile base_cz = mean_profile(r.base_cz, cc, area);
   const Profile base_rw = mean_profile(r.base_rw, cc, area);
@@ -278,13 +293,18 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     root.set_attribute("kind", "analysis");
     root.set_attribute("states", static_cast<std::int64_t>(r.states.size()));
     root.set_attribute("code_version", code_version());
-    root.set_attribute("units", "lengths d_p, forces m_p g, stresses m_p g / d_p^2 (2-D: per unit thickness d_p)");
-    root.set_attribute("sign_conventions",
-                       "compression positive; base sigma_xz/sigma_rz > 0 where the base pushes the grains "
-                       "inwards; wall_shear > 0 where the wall carries weight; heights above the base top");
-    root.set_attribute("walk_force", opt.network.walk_force == ForceChoice::total ? "total" : "normal");
-    root.set_attribute("line_force", opt.network.line_force == ForceChoice::total ? "total" : "normal");
-    root.set_attribute("below", "partner centre lower; a wall when its contact point is below the centre");
+    root.set_attribute(
+        "units", "lengths d_p, forces m_p g, stresses m_p g / d_p^2 (2-D: per unit thickness d_p)");
+    root.set_attribute(
+        "sign_conventions",
+        "compression positive; base sigma_xz/sigma_rz > 0 where the base pushes the grains "
+        "inwards; wall_shear > 0 where the wall carries weight; heights above the base top");
+    root.set_attribute("walk_force",
+                       opt.network.walk_force == ForceChoice::total ? "total" : "normal");
+    root.set_attribute("line_force",
+                       opt.network.line_force == ForceChoice::total ? "total" : "normal");
+    root.set_attribute("below",
+                       "partner centre lower; a wall when its contact point is below the centre");
     root.set_attribute("bin", opt.bin);
     root.set_attribute("axisymmetric", g.axisymmetric);
     root.set_attribute("height", r.height);
@@ -323,7 +343,8 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     drift.write("steps", r.drift.steps, nc);
     drift.write("u_profile_coordinate", r.u_profile.coordinate);
     drift.write("u_profile", r.u_profile.value);
-    drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " + std::to_string(opt.depth_window_hi) + " H");
+    drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " +
+                                            std::to_string(opt.depth_window_hi) + " H");
     auto dif = root.create_group("diffusivity");
     dif.write("depth", r.diffusivity.depth);
     dif.write("var_x", r.diffusivity.var_x);
@@ -338,7 +359,8 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     bal.write("walk_conservation", r.walk_conservation);
     bal.write("stranded_fraction", r.stranded_fraction);
     auto lines = root.create_group("lines");
-    auto write_lines = [&](const std::string& name, const std::vector<std::vector<std::pair<double, double>>>& ls) {
+    auto write_lines = [&](const std::string& name,
+                           const std::vector<std::vector<std::pair<double, double>>>& ls) {
       auto gr = lines.create_group(name);
       for (std::size_t q = 0; q < ls.size(); ++q) {
         std::vector<double> xy;
@@ -367,7 +389,8 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     f.close();
   });
   // CSV beside it, in the comparison layout
-  const std::string prefix = path.substr(0, path.size() - (path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0 ? 3 : 0));
+  const std::string prefix = path.substr(
+      0, path.size() - (path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0 ? 3 : 0));
   auto csv = [&](const std::string& name, const Profile& p) {
     std::ostringstream o;
     o.precision(12);

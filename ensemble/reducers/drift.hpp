@@ -27,10 +27,10 @@ struct DriftField {
 };
 
 struct Diffusivity {
-  std::vector<double> depth;             // depth below the start particle
-  std::vector<double> var_x, var_y;      // mean variance about the per-start mean
-  std::vector<std::int64_t> groups;      // start particles contributing at that depth
-  double D_x = 0, D_y = 0;               // slope / 2 of a straight fit over [fit_lo, fit_hi]
+  std::vector<double> depth;         // depth below the start particle
+  std::vector<double> var_x, var_y;  // mean variance about the per-start mean
+  std::vector<std::int64_t> groups;  // start particles contributing at that depth
+  double D_x = 0, D_y = 0;           // slope / 2 of a straight fit over [fit_lo, fit_hi]
   double fit_lo = 0, fit_hi = 0;
 };
 

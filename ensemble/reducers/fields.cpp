@@ -121,11 +121,21 @@ void Fields::merge(const Fields& o) {
   auto add = [](std::vector<double>& a, const std::vector<double>& b) {
     for (std::size_t q = 0; q < a.size(); ++q) a[q] += b[q];
   };
-  add(line_c, o.line_c); add(line_z, o.line_z); add(line_n, o.line_n);
-  add(rw_c, o.rw_c); add(rw_z, o.rw_z); add(rw_n, o.rw_n);
-  add(s_cc, o.s_cc); add(s_cz, o.s_cz); add(s_zz, o.s_zz);
-  add(fab_cc, o.fab_cc); add(fab_cz, o.fab_cz); add(fab_zz, o.fab_zz); add(contacts, o.contacts);
-  add(particles, o.particles); add(particle_contacts, o.particle_contacts);
+  add(line_c, o.line_c);
+  add(line_z, o.line_z);
+  add(line_n, o.line_n);
+  add(rw_c, o.rw_c);
+  add(rw_z, o.rw_z);
+  add(rw_n, o.rw_n);
+  add(s_cc, o.s_cc);
+  add(s_cz, o.s_cz);
+  add(s_zz, o.s_zz);
+  add(fab_cc, o.fab_cc);
+  add(fab_cz, o.fab_cz);
+  add(fab_zz, o.fab_zz);
+  add(contacts, o.contacts);
+  add(particles, o.particles);
+  add(particle_contacts, o.particle_contacts);
   states += o.states;
 }
 
@@ -145,10 +155,22 @@ std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::v
     int i = static_cast<int>(std::floor(fi)), k = static_cast<int>(std::floor(fk));
     double ti = fi - i, tk = fk - k;
     // clamp to the outermost centres (half a bin at the edges)
-    if (i < 0) { i = 0; ti = 0; }
-    if (k < 0) { k = 0; tk = 0; }
-    if (i >= g.nc - 1) { i = std::max(0, g.nc - 2); ti = g.nc == 1 ? 0 : 1; }
-    if (k >= g.nz - 1) { k = std::max(0, g.nz - 2); tk = g.nz == 1 ? 0 : 1; }
+    if (i < 0) {
+      i = 0;
+      ti = 0;
+    }
+    if (k < 0) {
+      k = 0;
+      tk = 0;
+    }
+    if (i >= g.nc - 1) {
+      i = std::max(0, g.nc - 2);
+      ti = g.nc == 1 ? 0 : 1;
+    }
+    if (k >= g.nz - 1) {
+      k = std::max(0, g.nz - 2);
+      tk = g.nz == 1 ? 0 : 1;
+    }
     if (c < g.c0 || c > g.c0 + g.nc * g.dc || z < g.z0 || z > g.z0 + g.nz * g.dz) return false;
     double a = 0, b = 0;
     for (int di = 0; di <= 1; ++di)
@@ -236,7 +258,7 @@ void Tractions::add(const ContactNetwork& n, const SweepResult& sweep) {
       } else if (bx < g.axis_x) {
         ex = -1;  // Cartesian: "inwards" is towards the centre plane on both sides
       }
-      base_zz[static_cast<std::size_t>(bin)] += gz;            // the base pushes up: compression
+      base_zz[static_cast<std::size_t>(bin)] += gz;  // the base pushes up: compression
       base_cz[static_cast<std::size_t>(bin)] += -(gx * ex + gy * ey);  // pushes inwards > 0
       base_rw[static_cast<std::size_t>(bin)] += F_rw;
     } else {
@@ -271,7 +293,6 @@ double Tractions::base_area(int i, bool planar) const {
   return g.dc * (planar ? 1.0 : period);
 }
 
-
 WeightBalance weight_balance(const ContactNetwork& n) {
   WeightBalance w;
   w.weight = n.weight();
@@ -282,8 +303,10 @@ WeightBalance weight_balance(const ContactNetwork& n) {
       w.boundary += fz;
     } else {
       const auto b = static_cast<std::size_t>(n.b[k]);
-      if (n.frozen[b] && !n.frozen[a]) w.boundary += fz;
-      else if (n.frozen[a] && !n.frozen[b]) w.boundary -= fz;
+      if (n.frozen[b] && !n.frozen[a])
+        w.boundary += fz;
+      else if (n.frozen[a] && !n.frozen[b])
+        w.boundary -= fz;
     }
   }
   for (std::size_t i = 0; i < n.particles(); ++i)

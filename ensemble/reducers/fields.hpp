@@ -17,9 +17,9 @@ namespace forceline::ensemble::reducers {
 struct Fields {
   BinGrid grid;
   // per bin sums
-  std::vector<double> line_c, line_z, line_n;     // force-line unit vectors and their count
-  std::vector<double> rw_c, rw_z, rw_n;           // random-walk-line unit vectors
-  std::vector<double> s_cc, s_cz, s_zz;           // stress sums (divided by the bin volume)
+  std::vector<double> line_c, line_z, line_n;  // force-line unit vectors and their count
+  std::vector<double> rw_c, rw_z, rw_n;        // random-walk-line unit vectors
+  std::vector<double> s_cc, s_cz, s_zz;        // stress sums (divided by the bin volume)
   std::vector<double> fab_cc, fab_cz, fab_zz, contacts;
   std::vector<double> particles, particle_contacts;  // for the coordination per bin
   int states = 0;
@@ -48,11 +48,11 @@ std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::v
 // sigma_cz (>0 where the base pushes the grains inwards, towards the axis / centre plane),
 // wall sigma_xz (>0 where the wall carries weight: it pushes the grains up).
 struct Tractions {
-  double base_top = 0;          // frozen particles with centre below this are the base
-  BinGrid base_grid;            // lateral strips (nz = 1)
-  double wall_dz = 2.0;         // height strips of the side walls
+  double base_top = 0;   // frozen particles with centre below this are the base
+  BinGrid base_grid;     // lateral strips (nz = 1)
+  double wall_dz = 2.0;  // height strips of the side walls
   int wall_nz = 1;
-  double perimeter = 2.0;       // side-wall length across: 2 walls x (period or 1 in 2-D), or 2 pi R
+  double perimeter = 2.0;  // side-wall length across: 2 walls x (period or 1 in 2-D), or 2 pi R
   std::vector<double> base_zz, base_cz, base_rw;  // force sums per strip
   std::vector<double> wall_xz, wall_rw;           // per height strip, both walls together
   int states = 0;
@@ -60,7 +60,7 @@ struct Tractions {
   void resize();
   void add(const ContactNetwork& n, const SweepResult& sweep);
   void merge(const Tractions& o);
-  double period = 1.0;          // length along y of a 3-D rectangular silo (1 in 2-D)
+  double period = 1.0;  // length along y of a 3-D rectangular silo (1 in 2-D)
   // Areas: strip area of the base (annulus, or strip x period), wall strip area.
   double base_area(int i, bool planar) const;
   double wall_area() const { return wall_dz * perimeter; }

@@ -75,8 +75,11 @@ Incidence incidence(const ContactNetwork& n) {
   inc.contacts.resize(static_cast<std::size_t>(inc.offsets.back()));
   std::vector<std::int32_t> fill(inc.offsets.begin(), inc.offsets.end() - 1);
   for (std::size_t k = 0; k < n.contacts(); ++k) {
-    inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.a[k])]++)] = static_cast<std::int32_t>(k);
-    if (n.b[k] >= 0) inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.b[k])]++)] = static_cast<std::int32_t>(k);
+    inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.a[k])]++)] =
+        static_cast<std::int32_t>(k);
+    if (n.b[k] >= 0)
+      inc.contacts[static_cast<std::size_t>(fill[static_cast<std::size_t>(n.b[k])]++)] =
+          static_cast<std::int32_t>(k);
   }
   return inc;
 }

@@ -40,8 +40,8 @@ ContactNetwork from_simulation(const core::Simulation& sim);
 enum class ForceChoice { total, normal };
 
 struct NetworkOptions {
-  ForceChoice walk_force = ForceChoice::total;        // p_ij = |f_ij| / sum_k |f_ik| (SPEC 5)
-  ForceChoice line_force = ForceChoice::normal;       // force lines: normal part by default
+  ForceChoice walk_force = ForceChoice::total;   // p_ij = |f_ij| / sum_k |f_ik| (SPEC 5)
+  ForceChoice line_force = ForceChoice::normal;  // force lines: normal part by default
 };
 
 // Contact k seen from particle p (one of its two ends): is the partner below p? A particle

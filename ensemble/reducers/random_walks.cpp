@@ -13,7 +13,9 @@ std::uint64_t splitmix(std::uint64_t& s) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
 }
-double uniform(std::uint64_t& s) { return static_cast<double>(splitmix(s) >> 11) * 0x1.0p-53; }
+double uniform(std::uint64_t& s) {
+  return static_cast<double>(splitmix(s) >> 11) * 0x1.0p-53;
+}
 }  // namespace
 
 WalkGraph build_walk_graph(const ContactNetwork& n, const NetworkOptions& opt) {
@@ -78,7 +80,8 @@ SweepResult exact_sweep(const ContactNetwork& n, const WalkGraph& g) {
   for (const std::int32_t si : g.order) {
     const auto i = static_cast<std::size_t>(si);
     const double out = r.load[i] + g.weight[i];
-    const auto e0 = static_cast<std::size_t>(g.offsets[i]), e1 = static_cast<std::size_t>(g.offsets[i + 1]);
+    const auto e0 = static_cast<std::size_t>(g.offsets[i]),
+               e1 = static_cast<std::size_t>(g.offsets[i + 1]);
     if (e0 == e1) {
       r.stranded += out;
       ++r.stranded_particles;
@@ -118,7 +121,8 @@ Walks monte_carlo_walks(const ContactNetwork& n, const WalkGraph& g,
       bool stranded = false;
       while (true) {
         if (n.frozen[i]) break;
-        const auto e0 = static_cast<std::size_t>(g.offsets[i]), e1 = static_cast<std::size_t>(g.offsets[i + 1]);
+        const auto e0 = static_cast<std::size_t>(g.offsets[i]),
+                   e1 = static_cast<std::size_t>(g.offsets[i + 1]);
         if (e0 == e1) {
           stranded = true;
           break;

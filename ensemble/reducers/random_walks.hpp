@@ -22,13 +22,13 @@ struct WalkGraph {
 WalkGraph build_walk_graph(const ContactNetwork& n, const NetworkOptions& opt);
 
 struct SweepResult {
-  std::vector<double> load;           // L_i: weight arriving at i from above
-  std::vector<double> carried;        // F per contact (0 where not a down edge)
-  std::vector<double> wall_load;      // weight arriving at each analytic wall
-  double frozen_load = 0;             // weight arriving at frozen particles (sum of their L)
-  double stranded = 0;                // weight of walks that end with no contact below
-  std::size_t stranded_particles = 0; // mobile particles with no contact below
-  double weight = 0;                  // total weight of the mobile particles
+  std::vector<double> load;            // L_i: weight arriving at i from above
+  std::vector<double> carried;         // F per contact (0 where not a down edge)
+  std::vector<double> wall_load;       // weight arriving at each analytic wall
+  double frozen_load = 0;              // weight arriving at frozen particles (sum of their L)
+  double stranded = 0;                 // weight of walks that end with no contact below
+  std::size_t stranded_particles = 0;  // mobile particles with no contact below
+  double weight = 0;                   // total weight of the mobile particles
   // boundary + stranded - weight, relative to the weight (round-off only)
   double conservation_error() const;
 };
@@ -37,18 +37,17 @@ struct SweepResult {
 SweepResult exact_sweep(const ContactNetwork& n, const WalkGraph& g);
 
 struct Walks {
-  std::vector<std::int32_t> start;          // start particle of each walk
-  std::vector<std::int64_t> offsets;        // walk w's vertices: [offsets[w], offsets[w+1])
-  std::vector<double> x, y, z;              // vertices: particle centres, last may be a wall point
-  std::vector<std::int32_t> contact;        // contact taken to reach each vertex (-1 for the start)
-  std::vector<unsigned char> stranded;      // per walk: ended on a particle with nothing below
+  std::vector<std::int32_t> start;      // start particle of each walk
+  std::vector<std::int64_t> offsets;    // walk w's vertices: [offsets[w], offsets[w+1])
+  std::vector<double> x, y, z;          // vertices: particle centres, last may be a wall point
+  std::vector<std::int32_t> contact;    // contact taken to reach each vertex (-1 for the start)
+  std::vector<unsigned char> stranded;  // per walk: ended on a particle with nothing below
   std::size_t walks() const { return start.size(); }
 };
 
 // `per_start` walks from each particle in `starts`, seeded (splitmix64 streams per walk, so
 // the result does not depend on the order or threading of the walks).
 Walks monte_carlo_walks(const ContactNetwork& n, const WalkGraph& g,
-                        const std::vector<std::int32_t>& starts, int per_start,
-                        std::uint64_t seed);
+                        const std::vector<std::int32_t>& starts, int per_start, std::uint64_t seed);
 
 }  // namespace forceline::ensemble::reducers

@@ -72,10 +72,10 @@ TEST_CASE("normal restitution converges at first order to the damped oscillator 
 namespace {
 
 struct RollResult {
-  double t_stick = -1;               // first time |F_t| < mu |F_n| after sliding
-  double max_cone_deviation = 0;     // max | |F_t| / (mu |F_n|) - 1 | while sliding
-  double ratio_after = 0;            // max |F_t| / (mu |F_n|) in [t* + 0.3, end]
-  double v_mean = 0, rw_mean = 0;    // time averages over the last 0.5 time units
+  double t_stick = -1;             // first time |F_t| < mu |F_n| after sliding
+  double max_cone_deviation = 0;   // max | |F_t| / (mu |F_n|) - 1 | while sliding
+  double ratio_after = 0;          // max |F_t| / (mu |F_n|) in [t* + 0.3, end]
+  double v_mean = 0, rw_mean = 0;  // time averages over the last 0.5 time units
 };
 
 // A unit-diameter sphere on a frictional floor, launched sliding without spin at v0.
@@ -108,7 +108,8 @@ RollResult roll(double gamma_t, double v0, double t_end) {
     const double ratio = ft / (0.5 * std::fabs(fn));
     const double t = sim.time();
     if (out.t_stick < 0 && t > 0.01 && ratio < 1 - 1e-9) out.t_stick = t;
-    if (out.t_stick < 0 && t > 0.01) out.max_cone_deviation = std::max(out.max_cone_deviation, std::fabs(ratio - 1));
+    if (out.t_stick < 0 && t > 0.01)
+      out.max_cone_deviation = std::max(out.max_cone_deviation, std::fabs(ratio - 1));
     if (t > t_star + 0.3) out.ratio_after = std::max(out.ratio_after, ratio);
     if (t > t_end - 0.5) {
       sv += q.vx[0];
@@ -142,8 +143,8 @@ TEST_CASE("tangential force sits on the Coulomb cone while sliding and leaves it
   const RollResult r = roll(25.0, v0, 1.6);  // gamma_t = gamma_n / 2 damps the ringing
   const double t_star = 2 * v0 / (7 * 0.5);
   MESSAGE("max deviation from the cone while sliding " << r.max_cone_deviation << ", t_stick "
-                                                        << r.t_stick << ", max ratio after "
-                                                        << r.ratio_after);
+                                                       << r.t_stick << ", max ratio after "
+                                                       << r.ratio_after);
   // on the cone F_t is rescaled to mu|F_n| exactly: deviation is round-off only
   CHECK(r.max_cone_deviation < 1e-12);
   // it leaves the cone within 1% of the analytic time, not before and not never
@@ -209,7 +210,8 @@ TEST_CASE("kernel normal force is minus the derivative of the elastic energy") {
   }
 }
 
-TEST_CASE("history projection: plain (gran/*/history) shrinks it, rescaled (pair granular) keeps |s|") {
+TEST_CASE(
+    "history projection: plain (gran/*/history) shrinks it, rescaled (pair granular) keeps |s|") {
   // a contact whose normal has turned by 30 degrees since the history was stored along x
   core::ContactParams cp;
   cp.mu = 1e9;  // never slides: only the projection acts

@@ -58,14 +58,16 @@ TEST_CASE("insertion is overlap-free (N^2) and reaches the target fraction withi
   thin.lo = {-10, -0.5, 5};
   thin.hi = {10, 0.5, 30};
   // the paper's fractions (SPEC section 4): 0.1 funnel, 0.01 rained, 0.2 (area) in 2-D
-  const Case cases[] = {{cyl, 0.1, false, false}, {cub, 0.01, false, true},
-                        {ann, 0.1, false, false}, {thin, 0.2, true, false}};
+  const Case cases[] = {{cyl, 0.1, false, false},
+                        {cub, 0.01, false, true},
+                        {ann, 0.1, false, false},
+                        {thin, 0.2, true, false}};
   for (const auto& c : cases) {
     core::SimulationConfig cfg = deposit_config();
     cfg.box.periodic = {c.periodic, c.periodic, false};
     // particles already below and across the region's lower edge must be avoided too
-    core::Particles p = test::lattice_cluster(8, c.planar ? 1 : 8, 2, 1.3, 0.0, 9,
-                                              {-5.2, c.planar ? -0.65 : -5.2, c.region.lo[2] - 1.5});
+    core::Particles p = test::lattice_cluster(
+        8, c.planar ? 1 : 8, 2, 1.3, 0.0, 9, {-5.2, c.planar ? -0.65 : -5.2, c.region.lo[2] - 1.5});
     if (c.planar)
       for (std::size_t i = 0; i < p.size(); ++i) p.y[i] = 0;
     core::Simulation sim(cfg, p);
@@ -138,8 +140,10 @@ TEST_CASE("deletion removes exactly the particles outside the disk") {
   std::size_t expect = 0;
   std::vector<std::int64_t> kept;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (!p.frozen(i) && std::hypot(p.x[i], p.y[i]) > 5.0) ++expect;
-    else kept.push_back(p.id[i]);
+    if (!p.frozen(i) && std::hypot(p.x[i], p.y[i]) > 5.0)
+      ++expect;
+    else
+      kept.push_back(p.id[i]);
   }
   CHECK(core::apply_deletion(sim, rule) == expect);
   REQUIRE(sim.particles().size() == kept.size());

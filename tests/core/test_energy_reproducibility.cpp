@@ -68,7 +68,8 @@ double energy_drift(double dt, double T) {
   const auto steps = static_cast<std::int64_t>(std::llround(T / dt));
   for (std::int64_t s = 0; s < steps; ++s) {
     sim.step();
-    if (s % 10 == 0) worst = std::max(worst, std::fabs(sim.kinetic_energy() + elastic_energy(sim) - e0) / e0);
+    if (s % 10 == 0)
+      worst = std::max(worst, std::fabs(sim.kinetic_energy() + elastic_energy(sim) - e0) / e0);
   }
   return worst;
 }

@@ -57,11 +57,14 @@ void check_config(std::array<bool, 3> periodic, std::array<double, 3> L, int n, 
     double pos[3];
     for (int a = 0; a < 3; ++a) {
       pos[a] = cfg.box.lo[static_cast<std::size_t>(a)] + u(rng) * L[static_cast<std::size_t>(a)];
-      if (touch_bounds && i % 7 == 0) pos[a] = cfg.box.lo[static_cast<std::size_t>(a)];  // exactly on lo
-      if (touch_bounds && i % 11 == 0) pos[a] = std::nextafter(cfg.box.hi[static_cast<std::size_t>(a)], 0.0);
+      if (touch_bounds && i % 7 == 0)
+        pos[a] = cfg.box.lo[static_cast<std::size_t>(a)];  // exactly on lo
+      if (touch_bounds && i % 11 == 0)
+        pos[a] = std::nextafter(cfg.box.hi[static_cast<std::size_t>(a)], 0.0);
     }
     const double r = 0.5 * d(rng);
-    p.add(i + 1, pos[0], pos[1], pos[2], r, test::sphere_mass(r), 1, i % 5 == 0 ? core::kFrozen : 0u);
+    p.add(i + 1, pos[0], pos[1], pos[2], r, test::sphere_mass(r), 1,
+          i % 5 == 0 ? core::kFrozen : 0u);
   }
   core::Simulation sim(cfg, p);
   sim.setup();

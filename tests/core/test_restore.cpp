@@ -42,7 +42,8 @@ World world(int threads) {
 }
 
 // Runs `checks` check intervals of 100 steps from (sim, dep).
-void advance(core::Simulation& sim, core::Depositor& dep, const core::DeletionRule& del, int checks) {
+void advance(core::Simulation& sim, core::Depositor& dep, const core::DeletionRule& del,
+             int checks) {
   for (int c = 0; c < checks; ++c) {
     dep.update_release(sim);
     dep.step(sim);
@@ -57,7 +58,8 @@ bool same(const core::Particles& a, const core::Particles& b) {
   a.for_each_field([&](const char* name, const auto& va, bool) {
     b.for_each_field([&](const char* nb, const auto& vb, bool) {
       if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>)
-        if (std::strcmp(name, nb) == 0 && std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
+        if (std::strcmp(name, nb) == 0 &&
+            std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
           MESSAGE("field " << std::string(name) << " differs");
           eq = false;
         }

@@ -34,7 +34,8 @@ const Ensemble& tiny_ensemble() {
     const auto rep = ensemble::run_ensemble(o);
     REQUIRE(rep.ok());
     r.e = ensemble::read_experiment(o.out + "/experiment.json");
-    for (int k = 0; k < 3; ++k) r.states.push_back(ensemble::realisation_dir(o.out, k) + "/state.h5");
+    for (int k = 0; k < 3; ++k)
+      r.states.push_back(ensemble::realisation_dir(o.out, k) + "/state.h5");
     return r;
   }();
   return ens;

@@ -39,7 +39,8 @@ std::string error_of(const json& j) {
 
 TEST_CASE("every shipped example experiment loads") {
   int n = 0;
-  for (const auto& f : std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/examples")) {
+  for (const auto& f :
+       std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/examples")) {
     const auto name = f.path().filename().string();
     if (f.path().extension() != ".json" || name.find("advance") != std::string::npos) continue;
     CAPTURE(name);
@@ -57,35 +58,96 @@ TEST_CASE("malformed experiments are rejected with file and key path") {
   };
   const Case cases[] = {
       {"unknown top-level key", [](json& j) { j["seeed"] = 1; }, "exp.json: /seeed: unknown key"},
-      {"unknown nested key", [](json& j) { j["deposition"]["cont"] = 5; }, "/deposition/cont: unknown key"},
+      {"unknown nested key", [](json& j) { j["deposition"]["cont"] = 5; },
+       "/deposition/cont: unknown key"},
       {"wrong type", [](json& j) { j["seed"] = "one"; }, "/seed: expected an integer, got string"},
       {"negative seed", [](json& j) { j["seed"] = -4; }, "/seed: must be >= 0"},
       {"dimension 4", [](json& j) { j["dimension"] = 4; }, "/dimension: must be 2 or 3"},
-      {"negative diameter", [](json& j) { j["deposition"]["diameter"] = {-0.8, 1.2}; }, "/deposition/diameter: expected [dmin, dmax]"},
-      {"inverted diameters", [](json& j) { j["deposition"]["diameter"] = {1.2, 0.8}; }, "/deposition/diameter"},
-      {"zero count", [](json& j) { j["deposition"]["count"] = 0; }, "/deposition/count: must be >= 1"},
-      {"NaN-like string fraction", [](json& j) { j["deposition"]["solid_fraction"] = "nan"; }, "/deposition/solid_fraction: expected a number"},
-      {"zero fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0; }, "/deposition/solid_fraction: must be > 0"},
-      {"impossible fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0.9; }, "/deposition/solid_fraction: random placement cannot exceed"},
-      {"region outside the box", [](json& j) { j["deposition"]["region"]["z"] = {25, 40}; }, "/deposition/region: the deposition region is not inside the box"},
-      {"empty region", [](json& j) { j["deposition"]["region"]["x"] = {2, -2}; }, "/deposition/region/x: expected [lo, hi] with hi > lo"},
-      {"unknown shape", [](json& j) { j["deposition"]["region"]["shape"] = "sphere"; }, "/deposition/region/shape: 'sphere' is not one of"},
-      {"2-D cylinder region", [](json& j) { j["deposition"]["region"] = {{"shape", "cylinder"}, {"radius", 3}, {"z", {8, 18}}}; }, "a 2-D experiment deposits from a thin cuboid"},
-      {"time step too large", [](json& j) { j["dt"] = 2e-3; }, "/dt: time step 0.002 resolves the contact time"},
+      {"negative diameter",
+       [](json& j) {
+         j["deposition"]["diameter"] = {-0.8, 1.2};
+       },
+       "/deposition/diameter: expected [dmin, dmax]"},
+      {"inverted diameters",
+       [](json& j) {
+         j["deposition"]["diameter"] = {1.2, 0.8};
+       },
+       "/deposition/diameter"},
+      {"zero count", [](json& j) { j["deposition"]["count"] = 0; },
+       "/deposition/count: must be >= 1"},
+      {"NaN-like string fraction", [](json& j) { j["deposition"]["solid_fraction"] = "nan"; },
+       "/deposition/solid_fraction: expected a number"},
+      {"zero fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0; },
+       "/deposition/solid_fraction: must be > 0"},
+      {"impossible fraction", [](json& j) { j["deposition"]["solid_fraction"] = 0.9; },
+       "/deposition/solid_fraction: random placement cannot exceed"},
+      {"region outside the box",
+       [](json& j) {
+         j["deposition"]["region"]["z"] = {25, 40};
+       },
+       "/deposition/region: the deposition region is not inside the box"},
+      {"empty region",
+       [](json& j) {
+         j["deposition"]["region"]["x"] = {2, -2};
+       },
+       "/deposition/region/x: expected [lo, hi] with hi > lo"},
+      {"unknown shape", [](json& j) { j["deposition"]["region"]["shape"] = "sphere"; },
+       "/deposition/region/shape: 'sphere' is not one of"},
+      {"2-D cylinder region",
+       [](json& j) {
+         j["deposition"]["region"] = {{"shape", "cylinder"}, {"radius", 3}, {"z", {8, 18}}};
+       },
+       "a 2-D experiment deposits from a thin cuboid"},
+      {"time step too large", [](json& j) { j["dt"] = 2e-3; },
+       "/dt: time step 0.002 resolves the contact time"},
       {"negative time step", [](json& j) { j["dt"] = -1e-4; }, "/dt: must be > 0"},
-      {"negative deletion radius", [](json& j) { j["deletion"]["radius"] = -8; }, "/deletion/radius: must be > 0"},
-      {"missing deposition", [](json& j) { j.erase("deposition"); }, "/deposition: required key is missing"},
+      {"negative deletion radius", [](json& j) { j["deletion"]["radius"] = -8; },
+       "/deletion/radius: must be > 0"},
+      {"missing deposition", [](json& j) { j.erase("deposition"); },
+       "/deposition: required key is missing"},
       {"missing box", [](json& j) { j.erase("box"); }, "/box: required key is missing"},
-      {"2-D box without the plane", [](json& j) { j["box"]["lo"] = {-10, 0.5, -2}; j["box"]["hi"] = {10, 2, 30}; }, "/box: a 2-D experiment's box must contain the plane y = 0"},
-      {"overlapping walls", [](json& j) { j["walls"] = json::parse(R"([{"axis": "x", "position": 5}, {"axis": "x", "position": 5.5}])"); }, "/walls/1: overlaps wall 0"},
-      {"wall outside the box", [](json& j) { j["walls"] = json::parse(R"([{"axis": "x", "position": 50}])"); }, "/walls/0/position: plane wall outside the box"},
-      {"base below the box", [](json& j) { j["bumpy_base"]["top"] = -1.5; }, "/bumpy_base/top: the base's spheres reach below the box"},
-      {"side wall side 0", [](json& j) { j["bumpy_side_walls"] = json::parse(R"([{"inner": 8, "side": 0, "z": [0, 20]}])"); }, "/bumpy_side_walls/0/side: must be +1"},
-      {"lift of a missing wall", [](json& j) { j["stages"] = json::parse(R"([{"lift": {"wall": "tube"}}])"); }, "/stages/0/lift/wall: no cylinder wall named 'tube'"},
-      {"level-off window zero", [](json& j) { j["deposition"]["level_off"] = {{"window", 0}}; }, "/deposition/level_off/window: must be > 0"},
-      {"check interval below dt", [](json& j) { j["stop"]["check_interval"] = 1e-6; }, "/stop/check_interval: must be at least one time step"},
-      {"periodic y in 2-D", [](json& j) { j["box"]["periodic"] = {false, true, false}; }, "/box: a 2-D experiment cannot be periodic in y"},
-      {"friction negative", [](json& j) { j["contact"] = {{"mu", -1}}; }, "/contact/mu: must be >= 0"},
+      {"2-D box without the plane",
+       [](json& j) {
+         j["box"]["lo"] = {-10, 0.5, -2};
+         j["box"]["hi"] = {10, 2, 30};
+       },
+       "/box: a 2-D experiment's box must contain the plane y = 0"},
+      {"overlapping walls",
+       [](json& j) {
+         j["walls"] =
+             json::parse(R"([{"axis": "x", "position": 5}, {"axis": "x", "position": 5.5}])");
+       },
+       "/walls/1: overlaps wall 0"},
+      {"wall outside the box",
+       [](json& j) { j["walls"] = json::parse(R"([{"axis": "x", "position": 50}])"); },
+       "/walls/0/position: plane wall outside the box"},
+      {"base below the box", [](json& j) { j["bumpy_base"]["top"] = -1.5; },
+       "/bumpy_base/top: the base's spheres reach below the box"},
+      {"side wall side 0",
+       [](json& j) {
+         j["bumpy_side_walls"] = json::parse(R"([{"inner": 8, "side": 0, "z": [0, 20]}])");
+       },
+       "/bumpy_side_walls/0/side: must be +1"},
+      {"lift of a missing wall",
+       [](json& j) { j["stages"] = json::parse(R"([{"lift": {"wall": "tube"}}])"); },
+       "/stages/0/lift/wall: no cylinder wall named 'tube'"},
+      {"level-off window zero",
+       [](json& j) {
+         j["deposition"]["level_off"] = {{"window", 0}};
+       },
+       "/deposition/level_off/window: must be > 0"},
+      {"check interval below dt", [](json& j) { j["stop"]["check_interval"] = 1e-6; },
+       "/stop/check_interval: must be at least one time step"},
+      {"periodic y in 2-D",
+       [](json& j) {
+         j["box"]["periodic"] = {false, true, false};
+       },
+       "/box: a 2-D experiment cannot be periodic in y"},
+      {"friction negative",
+       [](json& j) {
+         j["contact"] = {{"mu", -1}};
+       },
+       "/contact/mu: must be >= 0"},
   };
   for (const auto& c : cases) {
     json j = tiny_pile();
@@ -123,8 +185,8 @@ TEST_CASE("a tiny 2-D pile reaches the static state, deleting what falls off the
   const auto& p = run.simulation().particles();
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & core::kFrozen) continue;
-    CHECK(std::fabs(p.x[i]) <= 8.0);        // nothing beyond the rim survives
-    CHECK(p.release_time[i] >= 0.0);        // every grain left the region at a known time
+    CHECK(std::fabs(p.x[i]) <= 8.0);  // nothing beyond the rim survives
+    CHECK(p.release_time[i] >= 0.0);  // every grain left the region at a known time
     CHECK(p.y[i] == 0.0);
   }
   // the stop fired only after a whole window below the threshold

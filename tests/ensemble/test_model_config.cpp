@@ -51,16 +51,20 @@ TEST_CASE("malformed models are rejected naming the key path") {
       {"{" + b + R"(, "contact": {"gama_n": 50}})", "/contact/gama_n: unknown key"},
       {R"({"box": {"lo": [0,0,0], "hi": [10,-1,10]}})", "/box/hi: hi must exceed lo"},
       {R"({"box": {"lo": [0,0], "hi": [10,10,10]}})", "/box/lo: expected 3 numbers"},
-      {R"({"box": {"lo": [0,0,0], "hi": [10,10,10], "periodic": [true, 1, false]}})", "/box/periodic/1"},
+      {R"({"box": {"lo": [0,0,0], "hi": [10,10,10], "periodic": [true, 1, false]}})",
+       "/box/periodic/1"},
       {"{}", "/box: required key is missing"},
       {"{" + b + R"(, "walls": [{"type": "sphere"}]})", "/walls/0/type: 'sphere' is not one of"},
-      {"{" + b + R"(, "walls": [{"type": "plane"}]})", "/walls/0/position: required key is missing"},
-      {"{" + b + R"(, "walls": [{"type": "cylinder", "radius": -2}]})", "/walls/0/radius: must be > 0"},
+      {"{" + b + R"(, "walls": [{"type": "plane"}]})",
+       "/walls/0/position: required key is missing"},
+      {"{" + b + R"(, "walls": [{"type": "cylinder", "radius": -2}]})",
+       "/walls/0/radius: must be > 0"},
       {"{" + b + R"(, "threads": 0})", "/threads: must be >= 1"},
       {"{" + b + R"(, "gravity": [0, 0]})", "/gravity: expected 3 numbers"},
   };
   for (const auto& c : cases) {
     const std::string m = error_of(c.json);
-    CHECK_MESSAGE(m.find(c.expect) != std::string::npos, "input " << c.json << " gave '" << m << "'");
+    CHECK_MESSAGE(m.find(c.expect) != std::string::npos,
+                  "input " << c.json << " gave '" << m << "'");
   }
 }

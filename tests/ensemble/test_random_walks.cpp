@@ -76,16 +76,20 @@ TEST_CASE("a symmetric binary tree splits the load equally") {
   std::vector<std::vector<int>> level(5);
   for (int l = 0; l <= 4; ++l)
     for (int j = 0; j < (1 << l); ++j)
-      level[static_cast<std::size_t>(l)].push_back(b.particle((j + 0.5) * (1 << (4 - l)), 4 - l, 1.0, l == 4));
+      level[static_cast<std::size_t>(l)].push_back(
+          b.particle((j + 0.5) * (1 << (4 - l)), 4 - l, 1.0, l == 4));
   for (int l = 0; l < 4; ++l)
     for (int j = 0; j < (1 << l); ++j) {
-      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)], level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j)], 2.0);
-      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)], level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j + 1)], 2.0);
+      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)],
+                level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j)], 2.0);
+      b.contact(level[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)],
+                level[static_cast<std::size_t>(l + 1)][static_cast<std::size_t>(2 * j + 1)], 2.0);
     }
   const auto s = exact_sweep(b.n, build_walk_graph(b.n, {}));
   // each leaf receives 1/16 of the top's weight + 1/8 of level 1 + 1/4 level 2 + 1/2 level 3
   const double leaf = 1.0 / 16 + 2.0 / 16 + 4.0 / 16 + 8.0 / 16;
-  for (int leafj : level[4]) CHECK(s.load[static_cast<std::size_t>(leafj)] == doctest::Approx(leaf).epsilon(1e-14));
+  for (int leafj : level[4])
+    CHECK(s.load[static_cast<std::size_t>(leafj)] == doctest::Approx(leaf).epsilon(1e-14));
   CHECK(s.conservation_error() == doctest::Approx(0.0).epsilon(1e-14));
 }
 
@@ -101,14 +105,16 @@ Builder random_network(std::uint64_t seed) {
   std::vector<std::vector<int>> layer(8);
   for (int l = 0; l < 8; ++l)
     for (int j = 0; j < 6; ++j)
-      layer[static_cast<std::size_t>(l)].push_back(b.particle(j + 0.3 * u(rng), l + 0.2 * u(rng), 0.5 + u(rng), false));
+      layer[static_cast<std::size_t>(l)].push_back(
+          b.particle(j + 0.3 * u(rng), l + 0.2 * u(rng), 0.5 + u(rng), false));
   for (int l = 1; l < 8; ++l)
     for (int j = 0; j < 6; ++j) {
       const int p = layer[static_cast<std::size_t>(l)][static_cast<std::size_t>(j)];
       if (l == 3 && j == 2) continue;  // stranded
       const int nb = 1 + static_cast<int>(u(rng) * 3);
       for (int q = 0; q < nb; ++q)
-        b.contact(p, layer[static_cast<std::size_t>(l - 1)][static_cast<std::size_t>(u(rng) * 6)], 0.1 + u(rng));
+        b.contact(p, layer[static_cast<std::size_t>(l - 1)][static_cast<std::size_t>(u(rng) * 6)],
+                  0.1 + u(rng));
     }
   for (int j = 0; j < 6; ++j) b.contact(layer[0][static_cast<std::size_t>(j)], -1, 1.0, 0);
   b.n.wall_names = {"floor"};
@@ -177,7 +183,8 @@ TEST_CASE("a lattice with a prescribed bias has the analytic drift and diffusivi
       b.contact(a, node[static_cast<std::size_t>((k + 1) * W + i + 1)], p);
     }
   const auto g = build_walk_graph(b.n, {});
-  const std::vector<std::int32_t> starts = {node[static_cast<std::size_t>(K + 1)]};  // centre of the top row
+  const std::vector<std::int32_t> starts = {
+      node[static_cast<std::size_t>(K + 1)]};  // centre of the top row
   const int per = 20000;
   const auto w = monte_carlo_walks(b.n, g, starts, per, 5);
   BinGrid grid;
@@ -193,7 +200,8 @@ TEST_CASE("a lattice with a prescribed bias has the analytic drift and diffusivi
   // 1.2e6 steps: the standard error of u is sqrt(4p(1-p)/1.2e6) = 8e-4
   CHECK(u == doctest::Approx(2 * p - 1).epsilon(0.01));
   const auto d = diffusivity(w, per, 1.0, 40, 5, 40);
-  MESSAGE("u = " << u << " (exact " << 2 * p - 1 << "), D = " << d.D_x << " (exact " << 2 * p * (1 - p) << ")");
+  MESSAGE("u = " << u << " (exact " << 2 * p - 1 << "), D = " << d.D_x << " (exact "
+                 << 2 * p * (1 - p) << ")");
   // the variance at depth 40 from 2e4 walks has a relative error sqrt(2/2e4) = 1%
   CHECK(d.D_x == doctest::Approx(2 * p * (1 - p)).epsilon(0.03));
   CHECK(d.D_y == 0.0);

@@ -23,7 +23,8 @@ const ensemble::RealisationRunner& settled_bed() {
     "deposition": {"region": {"shape": "cuboid", "x": [-4.5, 4.5], "z": [16, 36]},
                    "solid_fraction": 0.2, "count": 160},
     "stop": {"max_time": 300}
-  })"), "bed.json");
+  })"),
+                                                                  "bed.json");
   static ensemble::RealisationRunner run = [] {
     ensemble::RealisationRunner r(e, 0);
     r.run();
@@ -73,7 +74,8 @@ TEST_CASE("on a bed between frictionless walls force lines are vertical and the 
   const double count = f.line_n[0];
   const double mean_c = f.line_c[0] / count;
   const double mean_z = f.line_z[0] / count;
-  MESSAGE("force lines: mean unit vector (" << mean_c << ", " << mean_z << ") over " << count << " grains");
+  MESSAGE("force lines: mean unit vector (" << mean_c << ", " << mean_z << ") over " << count
+                                            << " grains");
   CHECK(std::fabs(mean_c) < 3.0 / std::sqrt(count));
   CHECK(mean_z < -0.8);  // pointing down: the force a grain exerts on what is below it
 
@@ -87,7 +89,8 @@ TEST_CASE("on a bed between frictionless walls force lines are vertical and the 
   const double u = d.u()[0];
   // standard error of <dx>/<dz>: steps are |dx| <= 1.2, so sigma(dx) <= 1.2; correlated
   // walks from the same start are counted as one sample (conservative)
-  const double se = 1.2 / std::sqrt(static_cast<double>(starts.size())) / (d.sum_dz[0] / d.steps[0]);
+  const double se =
+      1.2 / std::sqrt(static_cast<double>(starts.size())) / (d.sum_dz[0] / d.steps[0]);
   MESSAGE("drift u = " << u << " +- " << se);
   CHECK(std::fabs(u) < 3 * se);
 }
