@@ -12,37 +12,10 @@
 namespace forceline::ensemble::reducers {
 
 ContactNetwork network_from_state(const ParticleState& s) {
-  const auto& p = s.particles;
-  ContactNetwork n;
-  n.id = p.id;
-  n.x = p.x;
-  n.y = p.y;
-  n.z = p.z;
-  n.radius = p.radius;
-  n.mass = p.mass;
-  n.fz = p.fz;
-  n.frozen.resize(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) n.frozen[i] = (p.flags[i] & core::kFrozen) ? 1 : 0;
-  n.planar = s.planar;
-  for (const auto& w : s.walls) n.wall_names.push_back(w.name);
-  n.gravity = 1.0;
+  double gravity = 1.0;
   if (s.provenance.experiment.contains("gravity"))
-    n.gravity = -s.provenance.experiment["gravity"][2].get<double>();
-  for (const auto& c : s.contacts) {
-    n.a.push_back(c.i);
-    n.b.push_back(c.j);
-    n.wall.push_back(c.wall);
-    n.nx.push_back(c.nx);
-    n.ny.push_back(c.ny);
-    n.nz.push_back(c.nz);
-    n.fnx.push_back(c.fnx);
-    n.fny.push_back(c.fny);
-    n.fnz.push_back(c.fnz);
-    n.ftx.push_back(c.ftx);
-    n.fty.push_back(c.fty);
-    n.ftz.push_back(c.ftz);
-  }
-  return n;
+    gravity = -s.provenance.experiment["gravity"][2].get<double>();
+  return make_network(s.particles, s.contacts, s.walls, gravity, s.planar);
 }
 
 namespace {

@@ -9,8 +9,8 @@ double ContactNetwork::weight() const {
   return w;
 }
 
-ContactNetwork from_simulation(const core::Simulation& sim) {
-  const auto& p = sim.particles();
+ContactNetwork make_network(const core::Particles& p, const std::vector<core::Contact>& contacts,
+                            const std::vector<core::Wall>& walls, double gravity, bool planar) {
   ContactNetwork n;
   n.id = p.id;
   n.x = p.x;
@@ -21,12 +21,10 @@ ContactNetwork from_simulation(const core::Simulation& sim) {
   n.fz = p.fz;
   n.frozen.resize(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) n.frozen[i] = (p.flags[i] & core::kFrozen) ? 1 : 0;
-  n.gravity = -sim.config().gravity[2];
-  bool planar = p.size() > 0;
-  for (auto f : p.flags) planar = planar && (f & core::kPlanar);
+  n.gravity = gravity;
   n.planar = planar;
-  for (const auto& w : sim.config().walls) n.wall_names.push_back(w.name);
-  for (const auto& c : sim.contacts()) {
+  for (const auto& w : walls) n.wall_names.push_back(w.name);
+  for (const auto& c : contacts) {
     n.a.push_back(c.i);
     n.b.push_back(c.j);
     n.wall.push_back(c.wall);
@@ -41,6 +39,13 @@ ContactNetwork from_simulation(const core::Simulation& sim) {
     n.ftz.push_back(c.ftz);
   }
   return n;
+}
+
+ContactNetwork from_simulation(const core::Simulation& sim) {
+  const auto& p = sim.particles();
+  bool planar = p.size() > 0;
+  for (auto f : p.flags) planar = planar && (f & core::kPlanar);
+  return make_network(p, sim.contacts(), sim.config().walls, -sim.config().gravity[2], planar);
 }
 
 bool partner_below(const ContactNetwork& n, std::size_t k, std::size_t p) {

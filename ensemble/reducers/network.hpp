@@ -32,6 +32,10 @@ struct ContactNetwork {
   double weight() const;
 };
 
+// The network of particles and recorded contacts (the one place that builds the view).
+ContactNetwork make_network(const core::Particles& p, const std::vector<core::Contact>& contacts,
+                            const std::vector<core::Wall>& walls, double gravity, bool planar);
+
 // The network of a simulation after Simulation::evaluate_contacts() (or a step that
 // recorded contacts); residual forces fz are the particles' forces of that evaluation.
 ContactNetwork from_simulation(const core::Simulation& sim);
