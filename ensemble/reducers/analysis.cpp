@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "ensemble/hdf5_file.hpp"
+#include "ensemble/reducers/drift_fits.hpp"
 
 namespace forceline::ensemble::reducers {
 
@@ -316,6 +317,31 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     drift.write("steps", r.drift.steps, nc);
     drift.write("u_profile_coordinate", r.u_profile.coordinate);
     drift.write("u_profile", r.u_profile.value);
+    // least-squares fits of the paper's forms (eqs. 2.7-2.9) to u_profile
+    {
+      auto fits = drift.create_group("fits");
+      std::vector<std::string> forms;
+      if (g.axisymmetric)
+        forms = {"power", "exponential"};
+      else
+        forms = {"linear", "sinh"};
+      const double R = std::max(1.0, g.c0 + g.nc * g.dc);
+      for (const auto& form : forms) {
+        try {
+          const DriftFit fit = fit_drift(form, r.u_profile.coordinate, r.u_profile.value, R);
+          auto fg = fits.create_group(form);
+          fg.write("params", fit.params);
+          fg.set_attribute("rms", fit.rms);
+          fg.set_attribute("points", static_cast<std::int64_t>(fit.points));
+          fg.set_attribute("scale_R", R);
+        } catch (const std::runtime_error&) {
+          // too few points with walks for this form: no fit written
+        }
+      }
+      fits.set_attribute("forms",
+                         "linear: u = a c; sinh: u = A sinh(b c); power: u = A (r/R)^b; "
+                         "exponential: u = A + B exp(b r); params in that order");
+    }
     drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " +
                                             std::to_string(opt.depth_window_hi) + " H");
     auto dif = root.create_group("diffusivity");

@@ -206,3 +206,36 @@ TEST_CASE("a lattice with a prescribed bias has the analytic drift and diffusivi
   CHECK(d.D_x == doctest::Approx(2 * p * (1 - p)).epsilon(0.03));
   CHECK(d.D_y == 0.0);
 }
+
+#include "ensemble/reducers/drift_fits.hpp"
+
+TEST_CASE("drift fits recover the paper's forms from exact profiles") {
+  std::vector<double> x, lin, sh, pw, ex;
+  for (int i = -9; i <= 9; ++i) {
+    x.push_back(i + 0.5);
+    lin.push_back(1.3e-3 * (i + 0.5));                  // eq. 2.8b
+    sh.push_back(0.17 * std::sinh(0.135 * (i + 0.5)));  // eq. 2.8a
+  }
+  std::vector<double> r;
+  for (int i = 0; i < 40; ++i) {
+    r.push_back(1 + 2.2 * i);
+    pw.push_back(0.28 * std::pow(r.back() / 90, 0.29));              // eq. 2.7a
+    ex.push_back(-0.1 + 6.6e-4 * std::exp(0.148 * r.back() / 2.2));  // eq. 2.9 on 0..40
+  }
+  const auto fl = fit_drift("linear", x, lin);
+  CHECK(fl.params[0] == doctest::Approx(1.3e-3).epsilon(1e-10));
+  const auto fs = fit_drift("sinh", x, sh);
+  // the golden-section search stops at 1e-10 relative in b: parameters to ~1e-6
+  CHECK(fs.params[0] == doctest::Approx(0.17).epsilon(1e-5));
+  CHECK(fs.params[1] == doctest::Approx(0.135).epsilon(1e-5));
+  const auto fp = fit_drift("power", r, pw, 90);
+  CHECK(fp.params[0] == doctest::Approx(0.28).epsilon(1e-5));
+  CHECK(fp.params[1] == doctest::Approx(0.29).epsilon(1e-5));
+  std::vector<double> rr;
+  for (double v : r) rr.push_back(v / 2.2);
+  const auto fe = fit_drift("exponential", rr, ex);
+  CHECK(fe.params[0] == doctest::Approx(-0.1).epsilon(1e-4));
+  CHECK(fe.params[1] == doctest::Approx(6.6e-4).epsilon(1e-4));
+  CHECK(fe.params[2] == doctest::Approx(0.148).epsilon(1e-5));
+  CHECK(fe.rms < 1e-8);
+}
