@@ -88,15 +88,7 @@ bool have_program(const std::string& name) {
 
 // Silbert 2001 Hooke parameters, dt 1e-4, skin 0.1 (SPEC section 2).
 fc::SimulationConfig silbert_config() {
-  fc::SimulationConfig c;
-  c.contact.law = fc::ContactLaw::hooke;
-  c.contact.kn = 2e5;
-  c.contact.kt = 2.0 / 7.0 * 2e5;
-  c.contact.gamma_n = 50;
-  c.contact.gamma_t = 0;
-  c.contact.mu = 0.5;
-  c.dt = 1e-4;
-  c.skin = 0.1;
+  fc::SimulationConfig c;  // its defaults are Silbert 2001 Hooke, dt 1e-4, skin 0.1
   c.gravity = {0, 0, -1};
   return c;
 }

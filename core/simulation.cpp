@@ -9,6 +9,22 @@
 namespace forceline::core {
 
 namespace {
+// One recorded contact from the kernel's input and output (pairs and walls alike).
+Contact make_contact(std::int32_t i, std::int32_t j, std::int32_t wall, const ContactInput& c,
+                     const ContactOutput& o) {
+  Contact k{i, j, wall};
+  k.nx = c.delx / o.r;
+  k.ny = c.dely / o.r;
+  k.nz = c.delz / o.r;
+  k.fnx = c.delx * o.ccel;
+  k.fny = c.dely * o.ccel;
+  k.fnz = c.delz * o.ccel;
+  k.ftx = o.fs1;
+  k.fty = o.fs2;
+  k.ftz = o.fs3;
+  k.overlap = c.radsum - o.r;
+  return k;
+}
 constexpr double kInertia = 0.4;  // solid sphere, I = 2/5 m r^2 (fix nve/sphere)
 
 template <class F>
@@ -296,19 +312,8 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
           max_pair = k;
         }
         if constexpr (Record) {
-          Contact& rec = contacts_[static_cast<std::size_t>(k)];
-          rec.i = static_cast<std::int32_t>(i);
-          rec.j = static_cast<std::int32_t>(j);
-          rec.nx = c.delx / o.r;
-          rec.ny = c.dely / o.r;
-          rec.nz = c.delz / o.r;
-          rec.fnx = c.delx * o.ccel;
-          rec.fny = c.dely * o.ccel;
-          rec.fnz = c.delz * o.ccel;
-          rec.ftx = o.fs1;
-          rec.fty = o.fs2;
-          rec.ftz = o.fs3;
-          rec.overlap = ov;
+          contacts_[static_cast<std::size_t>(k)] =
+              make_contact(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), -1, c, o);
         }
       }
     }
@@ -441,19 +446,8 @@ void Simulation::wall_forces(bool update_history) {
         acc[1] += o.fy;
         acc[2] += o.fz;
         if constexpr (Record) {
-          const double r = std::sqrt(c.rsq);
-          Contact k{static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w)};
-          k.nx = c.delx / r;
-          k.ny = c.dely / r;
-          k.nz = c.delz / r;
-          k.fnx = c.delx * o.ccel;
-          k.fny = c.dely * o.ccel;
-          k.fnz = c.delz * o.ccel;
-          k.ftx = o.fs1;
-          k.fty = o.fs2;
-          k.ftz = o.fs3;
-          k.overlap = R - r;
-          rec[static_cast<std::size_t>(t)].push_back(k);
+          rec[static_cast<std::size_t>(t)].push_back(
+              make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
         }
       }
     });

@@ -14,15 +14,8 @@ inline double sphere_mass(double r) {
 
 // Silbert 2001 parameters with the given law; gravity off unless asked.
 inline core::SimulationConfig silbert_config(core::ContactLaw law = core::ContactLaw::hooke) {
-  core::SimulationConfig c;
+  core::SimulationConfig c;  // its defaults are Silbert 2001, dt 1e-4, skin 0.1
   c.contact.law = law;
-  c.contact.kn = 2e5;
-  c.contact.kt = 2.0 / 7.0 * 2e5;
-  c.contact.gamma_n = 50;
-  c.contact.gamma_t = 0;
-  c.contact.mu = 0.5;
-  c.dt = 1e-4;
-  c.skin = 0.1;
   c.gravity = {0, 0, 0};
   c.box.lo = {-50, -50, -50};
   c.box.hi = {50, 50, 50};
