@@ -176,6 +176,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
       JsonReader l = d.object("level_off");
       e.level_window = l.positive("window");
       e.level_growth = l.positive("growth", 0.01);
+      e.level_start = l.non_negative("start", 0.0);
       l.finish();
     }
     d.finish();
@@ -314,9 +315,11 @@ bool RealisationRunner::check() {
   }
   if (e_.deletion) g.removed += static_cast<std::int64_t>(core::apply_deletion(sim_, *e_.deletion));
   const auto mobile = static_cast<std::int64_t>(sim_.mobile_count());
-  if (g.stage == 0 && !g.pouring_done && e_.level_window > 0 &&
+  if (g.stage == 0 && !g.pouring_done && e_.level_window > 0 && t >= e_.level_start &&
       t - g.level_time >= e_.level_window) {
-    // piles: pour until the retained count grows by less than level_growth over a window
+    // piles: pour until the retained count grows by less than level_growth over a window;
+    // the first window opens at level_start, so grains bouncing off a bare base early on
+    // (a falling count) cannot end the pour
     if (g.level_count > 0 && mobile < static_cast<double>(g.level_count) * (1 + e_.level_growth))
       g.pouring_done = true;
     g.level_time = t;

@@ -47,6 +47,7 @@ struct Experiment {
   std::optional<core::DeletionRule> deletion;
   // stop pouring when the retained count grows by less than `level_growth` over `level_window`
   double level_window = 0, level_growth = 0.01;
+  double level_start = 0;  // no level-off test before this time
   double check_interval = 0.01;  // time between insertion/deletion/static checks
   double static_threshold = 1e-10, static_window = 1.0;
   double max_time = 1000.0;

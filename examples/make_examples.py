@@ -41,7 +41,8 @@ def pile(name, dim, scale, method, seed=1):
          "bumpy_base": ({"top": 0.0, "x": [-R, R], "y": [-R, R], "disk_radius": R} if dim == 3
                         else {"top": 0.0, "x": [-R, R]}),
          "deposition": {"region": region, "solid_fraction": frac, "diameter": [0.8, 1.2],
-                        "count": count, "level_off": {"window": 20.0, "growth": 0.01}},
+                        "count": count, "level_off": {"window": 20.0, "growth": 0.01,
+                                                           "start": 100.0}},
          "deletion": {"radius": R, "z_below": -1.0},
          "stop": {"threshold": 1e-10, "window": 1.0, "max_time": 3000.0 * max(scale, 0.3)},
          "axis": [0, 0]}
@@ -115,8 +116,8 @@ CASES = [
     ("03_3d_peripheral_silo_quick", peripheral("peripheral_silo_quick", 0.25)),
     ("04_2d_silo_bumpy_W20_quick", silo("2d_silo_bumpy_W20_quick", 2, 20, 100, "bumpy", scale=0.5)),
     ("05_2d_silo_smooth_W20_quick", silo("2d_silo_smooth_W20_quick", 2, 20, 100, "smooth", scale=0.5)),
-    ("06_3d_rained_pile_quick", pile("3d_rained_pile_quick", 3, 25 / 90, "rained")),
-    ("07_3d_funnel_pile_quick", pile("3d_funnel_pile_quick", 3, 25 / 90, "funnel")),
+    ("06_3d_rained_pile_quick", pile("3d_rained_pile_quick", 3, 20 / 90, "rained")),
+    ("07_3d_funnel_pile_quick", pile("3d_funnel_pile_quick", 3, 20 / 90, "funnel")),
     ("08_3d_silo_bumpy_quick", silo("3d_silo_bumpy_quick", 3, 10, 65, "bumpy", P=12.5, scale=0.25)),
     # paper scale (clusters)
     ("11_2d_funnel_pile_paper", pile("2d_funnel_pile", 2, 1.0, "funnel")),

@@ -48,8 +48,8 @@ stock LAMMPS commands:
     same times as forceline's (multiples of the window) only when the window is a whole
     number of time units; pouring is then stopped with `unfix`. On a bare base the retained
     count can fall for a while (grains bounce and roll off the rim before a heap holds
-    them), which ends pouring long before the pile has formed: --level-start T skips the
-    test before time T (forceline's rule is exposed to the same transient).
+    them), which ends pouring long before the pile has formed: the test starts at the
+    experiment's `level_off/start` (forceline's rule), or at --level-start T if given.
   * The chunks are `run N pre no`, so they continue one another without LAMMPS' setup
     (which would also make fix pour insert a batch at the start of every run command);
     only the run after `unfix pour` does the setup force call (no shear-history update).
@@ -93,7 +93,7 @@ def g17(v):
     return "%.17g" % v
 
 
-def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False, snapshot_every=50.0):
+def write_inputs(e, outdir, seed=None, level_start=None, release_at_rest=False, snapshot_every=50.0):
     if e.get("geometry") != "pile" or int(e.get("dimension", 3)) != 3:
         raise SystemExit("lammps_pile.py: only 3-D piles (geometry 'pile', dimension 3)")
     dep = e["deposition"]
@@ -229,7 +229,9 @@ def write_inputs(e, outdir, seed=None, level_start=0.0, release_at_rest=False, s
     if level:
         lw_steps = int(round(float(level["window"]) / dt))
         growth = float(level.get("growth", 0.01))
-        # level_start > 0 (not forceline's rule): no level-off test before that time
+        # no level-off test before level_start (forceline: deposition/level_off/start)
+        if level_start is None:
+            level_start = float(level.get("start", 0.0))
         start_steps = int(round(level_start / dt))
         w('variable leveldue equal "(v_pouring > 0) && ((step %% %d) == 0) && (step >= %d)"'
           % (lw_steps, start_steps))
@@ -302,8 +304,9 @@ def main():
     ap.add_argument("experiment")
     ap.add_argument("--dir", default=".", help="where to write in.pile and base.data")
     ap.add_argument("--seed", type=int, default=None, help="fix pour seed (default: experiment's)")
-    ap.add_argument("--level-start", type=float, default=0.0,
-                    help="no level-off test before this time (default 0: forceline's rule); "
+    ap.add_argument("--level-start", type=float, default=None,
+                    help="no level-off test before this time (default: the experiment's "
+                         "deposition/level_off/start, as forceline); "
                          "the first count is taken then, the first test one window later")
     ap.add_argument("--release-at-rest", action="store_true",
                     help="set each fix pour batch at rest right after its insertion, as forceline "

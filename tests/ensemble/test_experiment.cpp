@@ -192,3 +192,27 @@ TEST_CASE("a tiny 2-D pile reaches the static state, deleting what falls off the
   // the stop fired only after a whole window below the threshold
   CHECK(run.simulation().kinetic_energy() / static_cast<double>(r.retained) < 1e-10);
 }
+
+TEST_CASE("a pile pours until the retained count levels off, never before level_off/start") {
+  // The tiny pile with a cap far above what its rim holds, so only the level-off can end
+  // the pour. The first levelling window opens at `start`, so the earliest end is
+  // start + window; after it, the retained count over the last window grew by < growth.
+  auto j = tiny_pile();
+  j["deposition"]["count"] = 5000;
+  const double start = 30, window = 5;
+  j["deposition"]["level_off"] = {{"window", window}, {"growth", 0.01}, {"start", start}};
+  j["stop"]["max_time"] = 400;
+  const auto e = ensemble::read_experiment(j, "tiny.json");
+  ensemble::RealisationRunner run(e, 0);
+  double done_at = -1;
+  const auto r = run.run([&](const ensemble::RealisationRunner& rr) {
+    if (done_at < 0 && rr.progress().pouring_done) done_at = rr.simulation().time();
+    return true;
+  });
+  MESSAGE("pour ended at t = " << done_at << ", retained " << r.retained << " of "
+                               << r.inserted);
+  CHECK(r.is_static);
+  CHECK(r.inserted < 5000);                 // the cap did not end it
+  CHECK(done_at >= start + window - 1e-9);  // not before the first full window after start
+  CHECK(r.retained + r.removed == r.inserted);
+}
