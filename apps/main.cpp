@@ -28,6 +28,8 @@ const Verb verbs[] = {
      "force lines, random walks, tractions, drift and diffusivity of an ensemble's static states"},
     {"closure", forceline::apps::verb_closure,
      "integrate the advection-diffusion closure for the vertical stress (eq. 2.4-2.6)"},
+    {"pipeline", forceline::apps::verb_pipeline,
+     "run -> analyse -> fit -> closure -> figures -> summary.md, each stage resumable"},
 };
 
 void usage() {

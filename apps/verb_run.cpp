@@ -1,11 +1,11 @@
 // forceline run EXPERIMENT.json --out DIR: an ensemble of realisations, resumable after a
 // kill. Thin: parses the options, installs the SIGINT/SIGTERM handler, calls ensemble/.
-#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 
+#include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
 
@@ -39,35 +39,12 @@ kills at once). Exit status: 0 all static; 3 some reached the time limit (stored
 static); 1 some failed (named on stderr); 130/143 interrupted.
 )";
 
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = 0;
-
-extern "C" void on_signal(int sig) {
-  g_signal = sig;
-  g_stop.store(true);
-}
-
 }  // namespace
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  auto number = [](const std::string& opt, const std::string& v) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size()) throw std::invalid_argument(opt + ": expected a number, got '" + v + "'");
-    return x;
-  };
-  auto integer = [&](const std::string& opt, const std::string& v) {
-    const double x = number(opt, v);
-    if (x != static_cast<double>(static_cast<long long>(x)))
-      throw std::invalid_argument(opt + ": expected an integer, got '" + v + "'");
-    return static_cast<long long>(x);
-  };
+  auto number = parse_number;
+  auto integer = parse_integer;
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {
@@ -120,13 +97,7 @@ int verb_run(const Args& args) {
   if (o.experiment.empty() && !o.resume)
     throw std::invalid_argument("missing EXPERIMENT.json (see forceline run --help)");
 
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;  // a second signal terminates at once
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  o.stop = &g_stop;
+  o.stop = install_interrupt_handler();
 
   const auto rep = ensemble::run_ensemble(o);
   std::printf("%s: %d static, %d not static, %d done earlier, %d failed, %d interrupted\n",
@@ -136,11 +107,11 @@ int verb_run(const Args& args) {
       std::fprintf(stderr, "forceline run: realisation %lld failed: %s\n",
                    static_cast<long long>(oc.index), oc.message.c_str());
   std::printf("summary: %s\n", rep.summary_path.c_str());
-  if (rep.interrupted > 0 || g_signal != 0) {
+  if (rep.interrupted > 0 || interrupt_signal() != 0) {
     std::fprintf(
         stderr,
         "forceline run: interrupted; checkpoints written, rerun the same command to continue\n");
-    return 128 + (g_signal ? static_cast<int>(g_signal) : SIGINT);
+    return 128 + (interrupt_signal() ? static_cast<int>(interrupt_signal()) : SIGINT);
   }
   if (rep.failed > 0) return 1;
   return rep.not_static > 0 ? 3 : 0;

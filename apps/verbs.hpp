@@ -11,9 +11,9 @@ using Args = std::vector<std::string>;
 int verb_advance(const Args& args);  // advance a state (dump or lattice) by N steps
 int verb_run(const Args& args);      // an ensemble with checkpoints, resumable
 int verb_closure(const Args& args);  // integrate the advection-diffusion closure
-int verb_deposit(const Args& args);
-int verb_analyse(const Args& args);  // reducers over the static states of an ensemble  // one
-                                     // realisation of an experiment to its static state
+int verb_deposit(const Args& args);   // one realisation of an experiment to its static state
+int verb_analyse(const Args& args);   // reducers over the static states of an ensemble
+int verb_pipeline(const Args& args);  // run -> analyse -> fit -> closure -> figures -> summary
 int verb_measure(const Args& args);  // the measures of a packing read from a LAMMPS dump
 
 }  // namespace forceline::apps

@@ -1,0 +1,39 @@
+#pragma once
+// `forceline pipeline`: one experiment from JSON to figures. Stages, each skipped when its
+// inputs have not changed since it last ran (a fingerprint of its inputs is kept in
+// DIR/pipeline.json):
+//   run       the ensemble (resumable; finished realisations are never redone)
+//   analyse   DIR/analysis.h5 (force lines from normal forces, random walks, tractions,
+//             drift, diffusivity) and DIR/analysis_total.h5 (force lines from total forces)
+//   surface   the ensemble-mean free surface and the weight density the closure uses
+//   fit       the drift profile fitted to the geometry's form of the paper (eqs. 2.7-2.9)
+//   closure   DIR/closure/closure.json built from the measured surface, fit and D, solved,
+//             and compared with the DEM and the random-walk tractions
+//   figures   DIR/figures/*.png (scripts/plot_pipeline.py, Debian's python3-matplotlib)
+//   summary   DIR/summary.md and DIR/pipeline_summary.json
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "ensemble/reducers/analysis.hpp"
+
+namespace forceline::apps {
+
+struct PipelineOptions {
+  std::string experiment;  // EXPERIMENT.json
+  std::string out;         // DIR
+  std::int64_t realisations = -1;
+  int threads = 0;
+  ensemble::reducers::AnalysisOptions analysis;
+  std::string drift_form;   // empty: from the geometry (see drift_form_for)
+  bool figures = true;      // run the plotting script
+  std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// Returns the exit code: 0 done; 3 some realisations were not static (analysed without
+// them); 4 the figures could not be made (everything else done); 1 failures;
+// 128 + signal when interrupted.
+int run_pipeline(const PipelineOptions& options);
+
+}  // namespace forceline::apps

@@ -1,0 +1,89 @@
+// forceline pipeline EXPERIMENT.json --out DIR: run -> analyse -> fit -> closure -> figures
+// -> summary, each stage skipped when its inputs are unchanged. Thin: parses the options.
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "apps/cli.hpp"
+#include "apps/pipeline.hpp"
+#include "apps/verbs.hpp"
+
+namespace forceline::apps {
+
+namespace {
+const char* kHelp = R"(usage: forceline pipeline EXPERIMENT.json --out DIR [options]
+
+The user's main job in one command: runs the ensemble (resumable: rerun the same command
+after a crash), analyses its static states (force lines from normal and from total forces,
+random walks, tractions, drift, diffusivity), fits the drift to the geometry's form of the
+paper (eqs. 2.7-2.9), builds and solves the closure (eqs. 2.4-2.6) on the measured free
+surface with the measured D and weight density, compares closure and random walks with the
+DEM tractions, draws the figures and writes DIR/summary.md. A stage whose inputs have not
+changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has the details.
+
+  --realisations N    ensemble size (default 1, or what DIR holds)
+  --threads T         total threads (default OMP_NUM_THREADS or all cores)
+  --drift-form F      linear | sinh | power | exponential (default: pile power, bumpy silo
+                      sinh, smooth silo linear, cylindrical silo exponential)
+  --bin B             analysis bin size, d_p (default 2)
+  --walks N           Monte-Carlo walks per start particle (default 20)
+  --seed S            seed of the walks (default 1)
+  --allow-not-static  analyse states that reached the time limit too
+  --no-figures        skip the plotting script (python3 with matplotlib and h5py)
+
+Exit status: 0 done; 3 some realisations were not static (left out); 4 figures failed;
+1 error; 130/143 interrupted (checkpoints written).
+)";
+}  // namespace
+
+int verb_pipeline(const Args& args) {
+  PipelineOptions o;
+  for (std::size_t a = 0; a < args.size(); ++a) {
+    const std::string& s = args[a];
+    auto value = [&]() -> const std::string& {
+      if (a + 1 >= args.size()) throw std::invalid_argument("option " + s + " needs a value");
+      return args[++a];
+    };
+    if (s == "--help" || s == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (s == "--out") {
+      o.out = value();
+    } else if (s == "--realisations") {
+      o.realisations = parse_integer(s, value());
+      if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
+    } else if (s == "--threads") {
+      o.threads = static_cast<int>(parse_integer(s, value()));
+      if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
+    } else if (s == "--drift-form") {
+      o.drift_form = value();
+    } else if (s == "--bin") {
+      o.analysis.bin = parse_number(s, value());
+      if (!(o.analysis.bin > 0)) throw std::invalid_argument("--bin must be > 0");
+    } else if (s == "--walks") {
+      o.analysis.walks_per_start = static_cast<int>(parse_integer(s, value()));
+      if (o.analysis.walks_per_start < 2)
+        throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
+    } else if (s == "--seed") {
+      o.analysis.seed = static_cast<std::uint64_t>(parse_integer(s, value()));
+    } else if (s == "--allow-not-static") {
+      o.analysis.allow_not_static = true;
+    } else if (s == "--no-figures") {
+      o.figures = false;
+    } else if (!s.empty() && s[0] == '-') {
+      throw std::invalid_argument("unknown option '" + s + "' (see forceline pipeline --help)");
+    } else if (o.experiment.empty()) {
+      o.experiment = s;
+    } else {
+      throw std::invalid_argument("more than one EXPERIMENT.json given ('" + s + "')");
+    }
+  }
+  if (o.experiment.empty()) throw std::invalid_argument("missing EXPERIMENT.json (see forceline pipeline --help)");
+  if (o.out.empty()) throw std::invalid_argument("missing --out DIR (see forceline pipeline --help)");
+  o.stop = install_interrupt_handler();
+  const int code = run_pipeline(o);
+  if (interrupt_signal() != 0) return 128 + interrupt_signal();
+  return code;
+}
+
+}  // namespace forceline::apps

@@ -1,0 +1,249 @@
+#!/usr/bin/env python3
+"""Figures of a `forceline pipeline` folder, written to DIR/figures/:
+
+  force_lines.png          force lines (normal forces) with random-walk lines over them and
+                           the mean free surface (paper fig. 2)
+  drift.png                the folded drift profile u(x) with the fits of eqs. 2.7-2.9 (fig. 3)
+  tractions.png            base sigma_zz and sigma_xz (sigma_rz), and the side-wall shear of a
+                           silo: DEM with standard errors, random walks, closure (fig. 4)
+  force_lines_normal_total.png  force lines from normal vs total contact forces (fig. 9)
+  static_state.png         realisation 0 coloured by the vertical force its grains receive
+                           from the contacts below (a slice |y| < 1 through the axis in 3-D)
+  flow_*.png               deposition flow and force lines at snapshot times (figs. 7, 8),
+                           by scripts/plot_flow.py, when the analysis holds snapshots
+
+usage: plot_pipeline.py DIR   (Debian: python3-matplotlib python3-h5py)
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import h5py
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+import numpy as np  # noqa: E402
+
+STRESS = r"$m_p g / d_p^2$"
+
+
+def read_csv(path):
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]} if rows else None
+
+
+def lines(f, group):
+    out = []
+    if group in f:
+        for k in sorted(f[group], key=int):
+            out.append(f[group][k][()])
+    return out
+
+
+def profile(f, name):
+    if name not in f:
+        return None
+    g = f[name]
+    c, v = g["coordinate"][()], g["value"][()]
+    e = g["stderr"][()] if "stderr" in g else np.zeros_like(v)
+    return c, v, e
+
+
+def main():
+    d = sys.argv[1]
+    out = os.path.join(d, "figures")
+    os.makedirs(out, exist_ok=True)
+    a = h5py.File(os.path.join(d, "analysis.h5"), "r")
+    axisym = bool(a.attrs["axisymmetric"])
+    lat = "r / d_p" if axisym else "x / d_p"
+    n_states = int(a.attrs["states"])
+    surf = read_csv(os.path.join(d, "free_surface.csv"))
+    fits = json.load(open(os.path.join(d, "drift_fits.json")))
+    closure_dir = os.path.join(d, "closure")
+    cbase = read_csv(os.path.join(closure_dir, "closure_base.csv"))
+    cdepth = read_csv(os.path.join(closure_dir, "closure_depth.csv"))
+    csum = read_summary(os.path.join(closure_dir, "closure_summary.csv"))
+    made = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        path = os.path.join(out, name)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        made.append(path)
+
+    def draw_surface(ax):
+        if surf is None:
+            return
+        c, h = surf["coordinate"], surf["height"]
+        ax.plot(c, h, color="tab:brown", lw=1.5, label="mean free surface")
+        if not axisym:
+            ax.plot(-c, h, color="tab:brown", lw=1.5)
+
+    # fig. 2: force lines and random-walk lines
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for k, xy in enumerate(lines(a, "lines/force")):
+        ax.plot(xy[:, 0], xy[:, 1], color="0.25", lw=1, label="force lines (normal forces)" if k == 0 else None)
+    for k, xy in enumerate(lines(a, "lines/random_walk")):
+        ax.plot(xy[:, 0], xy[:, 1], "--", color="tab:blue", lw=1, label="random-walk lines" if k == 0 else None)
+    draw_surface(ax)
+    ax.set_xlabel(lat)
+    ax.set_ylabel("height above the base / d_p")
+    ax.set_aspect("equal")
+    ax.set_title(f"force lines, {n_states} static states")
+    ax.legend(fontsize=8, loc="upper right")
+    save(fig, "force_lines.png")
+
+    # fig. 3: drift and fits
+    fig, ax = plt.subplots(figsize=(6, 4))
+    c = np.array(fits["profile"]["coordinate"], dtype=float)
+    u = np.array(fits["profile"]["u"], dtype=float)
+    ax.plot(c, u, "o", color="0.3", ms=4, label="random walks (depth-averaged)")
+    cc = np.linspace(max(1e-3, np.nanmin(c)), np.nanmax(c), 200) if len(c) else np.array([])
+    for form, ff in fits["fits"].items():
+        p, R = ff["params"], ff["scale_R"]
+        if form == "linear":
+            y = p[0] * cc
+            lab = f"linear: {p[0]:.3g} x"
+        elif form == "sinh":
+            y = p[0] * np.sinh(p[1] * cc)
+            lab = f"sinh: {p[0]:.3g} sinh({p[1]:.3g} x)"
+        elif form == "power":
+            y = p[0] * (cc / R) ** p[1]
+            lab = f"power: {p[0]:.3g} (x/{R:g})^{p[1]:.3g}"
+        elif form == "exponential":
+            y = p[0] + p[1] * np.exp(p[2] * cc)
+            lab = f"exp: {p[0]:.3g} + {p[1]:.3g} exp({p[2]:.3g} x)"
+        else:
+            continue
+        chosen = form == fits["chosen"]
+        ax.plot(cc, y, lw=2.2 if chosen else 1, label=lab + (" (closure)" if chosen else ""))
+    ax.axhline(0, color="0.8", lw=0.8)
+    ax.set_xlabel(lat)
+    ax.set_ylabel(r"drift $u$ / ($d_p$ per $d_p$ of depth)")
+    ax.set_title(f"drift; D_x = {fits['D_x']:.3f} d_p")
+    ax.legend(fontsize=7)
+    save(fig, "drift.png")
+
+    # fig. 4: tractions
+    wall = profile(a, "wall_shear")
+    has_wall = wall is not None and len(wall[0]) > 0 and np.nanmax(np.abs(wall[1])) > 0
+    ncol = 3 if has_wall else 2
+    fig, axs = plt.subplots(1, ncol, figsize=(4.3 * ncol, 4))
+    for ax, name, label in [(axs[0], "base_sigma_zz", r"base $\sigma_{zz}$"),
+                            (axs[1], "base_sigma_xz", r"base $\sigma_{rz}$" if axisym else r"base $\sigma_{xz}$")]:
+        p = profile(a, name)
+        ax.errorbar(p[0], p[1], yerr=p[2], fmt="s", ms=3, color="0.3", label="DEM")
+        if name == "base_sigma_zz":
+            rw = profile(a, "base_sigma_zz_rw")
+            ax.errorbar(rw[0], rw[1], yerr=rw[2], fmt="o", ms=3, mfc="none", color="tab:blue",
+                        label="random walks")
+        if cbase is not None:
+            col = "sigma_zz" if name == "base_sigma_zz" else "sigma_xz"
+            ax.plot(cbase["x"], cbase[col], color="tab:red", lw=1.8, label="closure")
+            if not axisym:
+                # both conventions are mirror-symmetric (sigma_xz > 0 where the base pushes
+                # the grains towards the axis), so the left half is the mirror image
+                ax.plot(-cbase["x"], cbase[col], color="tab:red", lw=1.8)
+        ax.set_xlabel(lat)
+        ax.set_ylabel(label + " / (" + STRESS + ")")
+        ax.legend(fontsize=8)
+    if has_wall:
+        ax = axs[2]
+        ax.errorbar(wall[0], wall[1], yerr=wall[2], fmt="s", ms=3, color="0.3", label="DEM")
+        wr = profile(a, "wall_shear_rw")
+        if wr is not None:
+            ax.errorbar(wr[0], wr[1], yerr=wr[2], fmt="o", ms=3, mfc="none", color="tab:blue",
+                        label="random walks")
+        if cdepth is not None and csum is not None:
+            H = csum["depth"]  # heights above the base = H - depth
+            ax.plot(H - cdepth["z"], cdepth["wall_shear_right"], color="tab:red", lw=1.8, label="closure")
+        ax.set_xlabel("height above the base / d_p")
+        ax.set_ylabel(r"wall $\sigma_{xz}$ / (" + STRESS + ")")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"boundary tractions, {n_states} static states (error bars: standard error)")
+    save(fig, "tractions.png")
+
+    # fig. 9: normal vs total force lines
+    tpath = os.path.join(d, "analysis_total.h5")
+    if os.path.exists(tpath):
+        t = h5py.File(tpath, "r")
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for k, xy in enumerate(lines(a, "lines/force")):
+            ax.plot(xy[:, 0], xy[:, 1], color="0.2", lw=1, label="normal forces" if k == 0 else None)
+        for k, xy in enumerate(lines(t, "lines/force")):
+            ax.plot(xy[:, 0], xy[:, 1], ":", color="tab:orange", lw=1.4, label="total forces" if k == 0 else None)
+        draw_surface(ax)
+        ax.set_xlabel(lat)
+        ax.set_ylabel("height above the base / d_p")
+        ax.set_aspect("equal")
+        ax.set_title("force lines from normal vs total contact forces")
+        ax.legend(fontsize=8, loc="upper right")
+        save(fig, "force_lines_normal_total.png")
+
+    # a static state coloured by the vertical force from the contacts below
+    s0 = os.path.join(d, "realisation_00000", "state.h5")
+    if os.path.exists(s0):
+        static_state(s0, axisym, save)
+
+    # figs. 7, 8: deposition flow, when the analysis has snapshots
+    flow = os.path.join(os.path.dirname(os.path.abspath(__file__)), "plot_flow.py")
+    if "flow" in a and os.path.exists(flow):
+        subprocess.check_call([sys.executable, flow, os.path.join(d, "analysis.h5"), out])
+    for p in made:
+        print("wrote", p)
+
+
+def read_summary(path):
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return {r["key"]: float(r["value"]) for r in csv.DictReader(f)}
+
+
+def static_state(path, axisym, save):
+    s = h5py.File(path, "r")
+    p = s["particles"]
+    x, y, z, r = p["x"][()], p["y"][()], p["z"][()], p["radius"][()]
+    frozen = (p["flags"][()] & 1) != 0
+    c = s["contacts"]
+    i, j = c["i_index"][()], c["j_index"][()]
+    f = c["fn"][()] + c["ft"][()]
+    nrm = c["normal"][()]
+    up = np.zeros(len(x))
+    pair = j >= 0
+    ii, jj, fz = i[pair], j[pair], f[pair, 2]
+    below = z[jj] < z[ii]  # force on i from a partner below it, and on j from i below it
+    np.add.at(up, ii[below], fz[below])
+    np.add.at(up, jj[~below], -fz[~below])
+    wall = ~pair
+    wb = nrm[wall, 2] > 0  # the wall's contact point is below the centre
+    np.add.at(up, i[wall][wb], f[wall][wb, 2])
+    sel = np.ones(len(x), bool) if s.attrs["dimension"] == 2 else np.abs(y - (0 if axisym else np.median(y))) < 1.0
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    circles = [Circle((x[k], z[k]), r[k]) for k in np.nonzero(sel & ~frozen)[0]]
+    pc = PatchCollection(circles, cmap="viridis", linewidths=0)
+    pc.set_array(up[sel & ~frozen])
+    ax.add_collection(pc)
+    fz_circles = [Circle((x[k], z[k]), r[k]) for k in np.nonzero(sel & frozen)[0]]
+    ax.add_collection(PatchCollection(fz_circles, facecolor="0.75", linewidths=0))
+    ax.set_xlim(x[sel].min() - 1, x[sel].max() + 1)
+    ax.set_ylim(z[sel].min() - 1, z[sel].max() + 1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / d_p")
+    ax.set_ylabel("z / d_p")
+    fig.colorbar(pc, ax=ax, label=r"vertical force from contacts below / $m_p g$", shrink=0.8)
+    ax.set_title("realisation 0" + ("" if s.attrs["dimension"] == 2 else ", slice |y| < 1")
+                 + "; frozen base and walls grey (ParaView: state.xdmf)")
+    save(fig, "static_state.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,140 @@
+// `forceline pipeline` end to end on a tiny ensemble: the summary's invariants (weight
+// balances, counts), every output present and readable, and a rerun that redoes nothing.
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "ensemble/hdf5_file.hpp"
+#include "ensemble_support.hpp"
+
+using namespace forceline;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A 2-D slot silo with bumpy base and side walls, 10 d_p wide, filled with 80 grains
+// (softer contacts as in test::tiny_box, so a realisation takes a few seconds).
+json tiny_bumpy_silo() {
+  return json::parse(R"({
+    "name": "tiny_pipeline_silo", "geometry": "silo", "dimension": 2, "seed": 11,
+    "contact": {"kn": 2e4}, "dt": 4e-4,
+    "box": {"lo": [-7, -1, -2], "hi": [7, 1, 40]},
+    "bumpy_base": {"top": 0, "x": [-5, 5]},
+    "bumpy_side_walls": [{"inner": -5, "side": -1, "z": [0, 38]},
+                         {"inner": 5, "side": 1, "z": [0, 38]}],
+    "deposition": {"region": {"shape": "cuboid", "x": [-3.5, 3.5], "z": [14, 36]},
+                   "solid_fraction": 0.2, "diameter": [0.8, 1.2], "count": 80},
+    "stop": {"max_time": 200, "threshold": 1e-8, "window": 0.5}
+  })");
+}
+
+bool have_h5py() {
+  for (const char* py : {"/usr/bin/python3", "python3"})
+    if (std::system((std::string(py) + " -c 'import h5py, matplotlib' > /dev/null 2>&1").c_str()) == 0)
+      return true;
+  return false;
+}
+
+bool is_png(const std::string& path) {
+  const std::string head = test::read_text(path).substr(0, 8);
+  return head == std::string("\x89PNG\r\n\x1a\n", 8);
+}
+
+}  // namespace
+
+TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure; a rerun redoes nothing") {
+  const std::string dir = test::scratch("pipeline");
+  const std::string exp = test::write_json(dir + "/exp.json", tiny_bumpy_silo());
+  const std::string out = dir + "/out";
+  const bool figures = have_h5py();
+  if (!figures) {
+    if (std::getenv("FORCELINE_REQUIRE_H5PY"))
+      FAIL("python3 with h5py and matplotlib is required (FORCELINE_REQUIRE_H5PY=1)");
+    MESSAGE("SKIPPED (figures only): python3-h5py / python3-matplotlib not installed");
+  }
+  std::vector<std::string> args = {"pipeline", exp, "--out", out, "--realisations", "2",
+                                   "--threads", "2", "--bin", "1"};
+  if (!figures) args.push_back("--no-figures");
+  const std::string log1 = dir + "/first.log";
+  REQUIRE(test::wait_exit(test::spawn(args, log1)) == 0);
+  INFO(test::read_text(log1));
+
+  // the summary's invariants
+  const json s = json::parse(test::read_text(out + "/pipeline_summary.json"));
+  CHECK(s["realisations_analysed"] == 2);
+  CHECK(s["realisations_not_static"] == 0);
+  // static states: boundary loads + sum m a_z = weight to round-off (SPEC section 2)
+  CHECK(s["dem_weight_balance_worst"].get<double>() < 1e-10);
+  // the exact sweep conserves the weight (boundary + stranded) to round-off
+  CHECK(s["walk_conservation_worst"].get<double>() < 1e-12);
+  // the closure's fluxes telescope: base + walls = weight to round-off (docs/CLOSURE.md)
+  CHECK(std::fabs(s["closure_weight_balance"].get<double>()) < 1e-12);
+  // the weight density is the DEM's weight spread over the volume under the surface:
+  // between the loosest and densest disc packings (area fraction 0.5..0.91) times 4/pi
+  // <d^3>/<d^2> (~1.02 for d in 0.8..1.2)
+  const double rho_g = s["rho_g"].get<double>();
+  CHECK(rho_g > 0.5 * 4 / M_PI);
+  CHECK(rho_g < 0.91 * 4 / M_PI * 1.1);
+  CHECK(s["drift_form"] == "sinh");  // bumpy silo: eq. 2.8a
+  bool compared_base = false;
+  for (const auto& r : s["closure_vs_dem"])
+    if (r["quantity"] == "base_sigma_zz") compared_base = r["points"].get<int>() > 0;
+  CHECK(compared_base);
+
+  // files present and readable
+  for (const char* f : {"/summary.md", "/summary.json", "/drift_fits.json", "/free_surface.csv",
+                        "/closure/closure.json", "/closure/compare_dem.csv", "/closure/compare_rw.csv"})
+    CHECK_MESSAGE(fs::exists(out + f), (out + f));
+  for (const char* f : {"/analysis.h5", "/analysis_total.h5", "/closure/closure.h5"}) {
+    INFO((out + f));
+    CHECK_NOTHROW(ensemble::h5::File::open(out + f));
+  }
+  const std::string md = test::read_text(out + "/summary.md");
+  CHECK(md.find("DEM weight balance") != std::string::npos);
+  if (figures) {
+    for (const char* png : {"force_lines.png", "drift.png", "tractions.png",
+                            "force_lines_normal_total.png", "static_state.png"}) {
+      const std::string p = out + "/figures/" + png;
+      CHECK_MESSAGE(is_png(p), (p));
+      CHECK(md.find(png) != std::string::npos);
+    }
+  }
+
+  // a rerun: the run skips both realisations, the analysis and figures are up to date, and
+  // the analysis file is not rewritten
+  const auto mtime = fs::last_write_time(out + "/analysis.h5");
+  const std::string log2 = dir + "/second.log";
+  REQUIRE(test::wait_exit(test::spawn(args, log2)) == 0);
+  const std::string second = test::read_text(log2);
+  INFO(second);
+  CHECK(second.find("2 done earlier") != std::string::npos);
+  CHECK(second.find("[analyse] up to date") != std::string::npos);
+  if (figures) CHECK(second.find("[figures] up to date") != std::string::npos);
+  CHECK(fs::last_write_time(out + "/analysis.h5") == mtime);
+
+  // other analysis settings redo the analysis (and only what follows it)
+  args[9] = "1.5";
+  const std::string log3 = dir + "/third.log";
+  REQUIRE(test::wait_exit(test::spawn(args, log3)) == 0);
+  const std::string third = test::read_text(log3);
+  CHECK(third.find("[analyse] 2 static states") != std::string::npos);
+}
+
+TEST_CASE("pipeline: a bad experiment is rejected before anything is written") {
+  const std::string dir = test::scratch("pipeline_bad");
+  auto j = tiny_bumpy_silo();
+  j["deposition"]["diameter"] = {-1, 1};
+  const std::string exp = test::write_json(dir + "/bad.json", j);
+  const std::string log = dir + "/log";
+  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", dir + "/out", "--no-figures"}, log)) == 1);
+  const std::string text = test::read_text(log);
+  INFO(text);
+  CHECK(text.find("bad.json") != std::string::npos);
+  CHECK(text.find("/deposition/diameter") != std::string::npos);
+  CHECK(!fs::exists(dir + "/out"));
+}
