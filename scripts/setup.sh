@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # First command of the README: installs what is missing (Debian packages), builds forceline
-# (Release, build/release) and runs the main job on the quick default example: an ensemble
-# of 4 small 2-D silos with bumpy walls, its analysis, and the figures.
+# (Release, build/release) and runs the main job on the quick default example: `forceline
+# pipeline` on 8 realisations of a 2-D funnel pile of radius R = 30 d_p (1/3 of the paper's
+# R = 90), from pouring to force lines, random walks, drift fit, closure and figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SUDO=""
@@ -18,12 +19,7 @@ fi
 cmake --preset release
 cmake --build --preset release
 fl=build/release/apps/forceline
-out=out/tiny_2d_silo
-$fl run examples/00_tiny_2d_silo.json --out "$out" --realisations 4 --threads 2
-$fl analyse "$out"
-# Debian's python3 has h5py and matplotlib (a pyenv python3 earlier on PATH may not)
-py=/usr/bin/python3
-[ -x "$py" ] || py=python3
-"$py" scripts/plot_analysis.py "$out/analysis.h5" "$out/figures"
+out=out/2d_funnel_pile
+"$fl" pipeline examples/01_2d_funnel_pile_quick.json --out "$out" --realisations 8
 echo
-echo "done: states in $out/realisation_*/state.h5, analysis in $out/analysis.h5, figures in $out/figures/"
+echo "done: summary in $out/summary.md, figures in $out/figures/, states in $out/realisation_*/"
