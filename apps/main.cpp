@@ -26,6 +26,10 @@ const Verb verbs[] = {
      "run an ensemble of realisations with checkpoints, resumable after a kill"},
     {"analyse", forceline::apps::verb_analyse,
      "force lines, random walks, tractions, drift and diffusivity of an ensemble's static states"},
+    {"merge", forceline::apps::verb_merge,
+     "put the shards of an ensemble (one folder or several) back together, with one summary"},
+    {"slurm", forceline::apps::verb_slurm,
+     "write (and --submit) a SLURM job array of shards and a dependent merge + analyse job"},
     {"closure", forceline::apps::verb_closure,
      "integrate the advection-diffusion closure for the vertical stress (eq. 2.4-2.6)"},
 };

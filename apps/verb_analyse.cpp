@@ -6,26 +6,32 @@
 #include <string>
 
 #include "apps/verbs.hpp"
+#include "ensemble/ensemble_merge.hpp"
 #include "ensemble/reducers/analysis.hpp"
 
 namespace forceline::apps {
 
 namespace {
-const char* kHelp = R"(usage: forceline analyse DIR [--out FILE.h5] [--bin B] [--walks N] [--seed S]
-                         [--walk-force total|normal] [--line-force normal|total]
+const char* kHelp = R"(usage: forceline analyse DIR [DIR...] [--out FILE.h5] [--bin B] [--walks N]
+                         [--seed S] [--walk-force total|normal] [--line-force normal|total]
                          [--allow-not-static]
 
-Reads DIR/experiment.json and every DIR/realisation_*/state.h5 (one at a time), and writes
-FILE.h5 (default DIR/analysis.h5) with force lines, random-walk lines, coarse-grained
+Reads DIR/experiment.json and every DIR/realisation_*/state.h5 (one at a time, in
+realisation order), and writes FILE.h5 (default DIR/analysis.h5; with several folders
+--out is needed) with force lines, random-walk lines, coarse-grained
 stress, fabric, coordination, drift u and diffusivity D, boundary tractions from the DEM
 and from the random walks with ensemble standard errors, and the weight balances; plus
 FILE_*.csv profiles in the layout `forceline closure --compare` reads.
 Options are recorded in the output (docs/FORMATS.md).
+Several folders (shards of one ensemble, as `forceline merge` takes them) are analysed as
+one ensemble: the same experiment and threads per realisation are required, and a
+realisation present in several folders must be bitwise the same in each.
 )";
 }  // namespace
 
 int verb_analyse(const Args& args) {
-  std::string dir, out;
+  std::vector<std::string> dirs;
+  std::string out;
   ensemble::reducers::AnalysisOptions opt;
   for (std::size_t a = 0; a < args.size(); ++a) {
     auto value = [&]() -> const std::string& {
@@ -60,31 +66,20 @@ int verb_analyse(const Args& args) {
       opt.allow_not_static = true;
     } else if (!s.empty() && s[0] == '-') {
       throw std::invalid_argument("unknown option " + s + " (see forceline analyse --help)");
-    } else if (dir.empty()) {
-      dir = s;
     } else {
-      throw std::invalid_argument("unexpected argument " + s);
+      dirs.push_back(s);
     }
   }
-  if (dir.empty()) throw std::invalid_argument("missing DIR (see forceline analyse --help)");
-  namespace fs = std::filesystem;
-  const std::string exp_path = (fs::path(dir) / "experiment.json").string();
-  if (!fs::exists(exp_path))
-    throw std::runtime_error(exp_path + ": not found (is " + dir +
-                             " an ensemble folder written by forceline run?)");
-  const auto e = ensemble::read_experiment(exp_path);
-  std::vector<std::string> states;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    const auto name = entry.path().filename().string();
-    if (!entry.is_directory() || name.rfind("realisation_", 0) != 0) continue;
-    const auto st = entry.path() / "state.h5";
-    if (fs::exists(st)) states.push_back(st.string());
-  }
-  std::sort(states.begin(), states.end());
-  if (states.empty())
-    throw std::runtime_error(dir + ": no realisation_*/state.h5 (run forceline run first)");
-  if (out.empty()) out = (fs::path(dir) / "analysis.h5").string();
-  const auto r = ensemble::reducers::analyse_states(e, states, opt);
+  if (dirs.empty()) throw std::invalid_argument("missing DIR (see forceline analyse --help)");
+  if (out.empty() && dirs.size() > 1)
+    throw std::invalid_argument("several folders: say where the analysis goes with --out FILE.h5");
+  const auto g = ensemble::gather_states(dirs);
+  const auto& e = g.experiment;
+  if (g.states.empty())
+    throw std::runtime_error(dirs.front() +
+                             ": no realisation_*/state.h5 (run forceline run first)");
+  if (out.empty()) out = (std::filesystem::path(dirs.front()) / "analysis.h5").string();
+  const auto r = ensemble::reducers::analyse_states(e, g.states, opt);
   ensemble::reducers::write_analysis(out, r, opt);
   double worst_balance = 0, worst_walk = 0, resid = 0;
   for (std::size_t k = 0; k < r.states.size(); ++k) {
@@ -93,6 +88,10 @@ int verb_analyse(const Args& args) {
     resid = std::max(resid, r.residual_fraction[k]);
   }
   std::printf("analysed %zu static states of %s\n", r.states.size(), e.name.c_str());
+  if (static_cast<std::int64_t>(g.states.size()) < g.realisations)
+    std::printf("note: %lld of the ensemble's %lld realisations have no state yet\n",
+                static_cast<long long>(g.realisations - static_cast<std::int64_t>(g.states.size())),
+                static_cast<long long>(g.realisations));
   std::printf(
       "DEM weight balance (boundary - sum m a_z = weight): worst relative error %.2e; "
       "max |sum m a_z| / weight %.2e\n",

@@ -15,5 +15,7 @@ int verb_deposit(const Args& args);
 int verb_analyse(const Args& args);  // reducers over the static states of an ensemble  // one
                                      // realisation of an experiment to its static state
 int verb_measure(const Args& args);  // the measures of a packing read from a LAMMPS dump
+int verb_merge(const Args& args);    // shards of an ensemble put back together
+int verb_slurm(const Args& args);    // job array + merge job scripts for a SLURM cluster
 
 }  // namespace forceline::apps

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -152,13 +153,6 @@ class Display {
   Clock::time_point last_draw_{};
 };
 
-std::string json_difference(const nlohmann::json& a, const nlohmann::json& b) {
-  const auto d = nlohmann::json::diff(a, b);
-  if (d.empty()) return "";
-  const auto& op = d.front();
-  return op.value("path", std::string("/")) + " (" + op.value("op", std::string("?")) + ")";
-}
-
 // ---- one realisation ---------------------------------------------------------------------
 
 struct Context {
@@ -190,24 +184,42 @@ struct SnapshotClock {
   bool due(std::int64_t i, double t) const { return has(i) && t + 0.5 * e.model.dt >= target(i); }
 };
 
-// An exclusive flock on DIR/realisation_K/.lock for the lifetime of the object.
-class RealisationLock {
+// An exclusive flock on a lock file for the lifetime of the object: DIR/realisation_K/.lock
+// (tried once: another process runs it) or DIR/.ensemble.lock (waited for: the folder's
+// metadata is read and rewritten under it). The lock dies with its process.
+class FileLock {
  public:
-  explicit RealisationLock(const std::string& path)
+  FileLock(const std::string& path, bool wait)
       : fd_(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
-    held_ = fd_ >= 0 && ::flock(fd_, LOCK_EX | LOCK_NB) == 0;
+    held_ = fd_ >= 0 && ::flock(fd_, wait ? LOCK_EX : LOCK_EX | LOCK_NB) == 0;
   }
-  ~RealisationLock() {
+  ~FileLock() {
     if (fd_ >= 0) ::close(fd_);
   }
-  RealisationLock(const RealisationLock&) = delete;
-  RealisationLock& operator=(const RealisationLock&) = delete;
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
   bool held() const { return held_; }
 
  private:
   int fd_;
   bool held_ = false;
 };
+
+// Writes `path` unless it exists, exclusively: a complete temporary file is hard-linked into
+// place, which fails when another process got there first (atomic also on NFS, where
+// O_EXCL is not). Where the file system has no hard links it falls back to a rename.
+void create_text_exclusively(const fs::path& path, const std::string& text) {
+  const fs::path tmp =
+      path.parent_path() / ("." + path.filename().string() + ".new." + std::to_string(::getpid()));
+  write_text_atomically(tmp.string(), text);
+  if (::link(tmp.c_str(), path.c_str()) != 0 && errno != EEXIST && !fs::exists(path)) {
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) throw std::runtime_error(path.string() + ": cannot create: " + ec.message());
+  }
+  std::error_code ec;
+  fs::remove(tmp, ec);
+}
 
 RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   using Status = RealisationOutcome::Status;
@@ -225,7 +237,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   prov.code_version = code_version();
   fs::create_directories(dir);
   // one process per realisation (shards may share DIR): the lock dies with its process
-  const RealisationLock lock((dir / ".lock").string());
+  const FileLock lock((dir / ".lock").string(), false);
   if (!lock.held()) {
     out.status = Status::failed;
     out.message = dir.string() + " is being run by another process";
@@ -418,8 +430,11 @@ const char* status_name(RealisationOutcome::Status s) {
 
 // The summary is built from the state files on disk, so it covers realisations finished by
 // earlier runs as well.
-nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64_t n,
-                       const std::vector<RealisationOutcome>& outcomes, double run_wall) {
+}  // namespace
+
+nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std::int64_t n,
+                                int shard, int shards,
+                                const std::vector<RealisationOutcome>& outcomes, double run_wall) {
   nlohmann::json rows = nlohmann::json::array();
   std::int64_t steps = 0, n_static = 0, n_finished = 0;
   double wall = 0, particles = 0, phi = 0, z = 0, znr = 0;
@@ -429,7 +444,7 @@ nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64
     nlohmann::json row = {{"index", oc.index},
                           {"seed", realisation_seed(e.seed, oc.index)},
                           {"status", status_name(oc.status)}};
-    const std::string path = (fs::path(realisation_dir(o.out, oc.index)) / "state.h5").string();
+    const std::string path = (fs::path(realisation_dir(dir, oc.index)) / "state.h5").string();
     if (oc.status == RealisationOutcome::Status::failed) {
       row["message"] = oc.message;
       failed.push_back(oc.index);
@@ -442,7 +457,7 @@ nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64
         auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
         row.update({{"is_static", s.is_static},
                     {"message", s.message},
-                    {"state", fs::relative(path, o.out).string()},
+                    {"state", fs::relative(path, dir).string()},
                     {"steps", q.steps},
                     {"time", s.time},
                     {"wall_seconds", q.wall_seconds},
@@ -482,7 +497,7 @@ nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64
       {"experiment_file", "experiment.json"},
       {"code_version", code_version()},
       {"realisations", n},
-      {"shard", {o.shard, o.shards}},
+      {"shard", {shard, shards}},
       {"threads_per_realisation", e.model.threads},
       {"finished", n_finished},
       {"static", n_static},
@@ -506,8 +521,6 @@ nlohmann::json summary(const Experiment& e, const EnsembleOptions& o, std::int64
       {"per_realisation", rows}};
 }
 
-}  // namespace
-
 std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shards) {
   if (shards < 1 || shard < 1 || shard > shards)
     throw std::invalid_argument("shard " + std::to_string(shard) + "/" + std::to_string(shards) +
@@ -523,8 +536,7 @@ std::string realisation_dir(const std::string& out, std::int64_t k) {
   return (fs::path(out) / name).string();
 }
 
-EnsembleReport run_ensemble(const EnsembleOptions& o) {
-  const auto t0 = Clock::now();
+PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   if (o.out.empty()) throw std::invalid_argument("missing --out DIR");
   const fs::path out(o.out);
   const fs::path copy = out / "experiment.json";
@@ -535,16 +547,24 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
   if (source.empty() || (!o.resume && o.experiment.empty()))
     throw std::invalid_argument("missing EXPERIMENT.json");
   Experiment e = read_experiment(source);
+  if (o.realisations == 0 || o.realisations < -1)
+    throw std::invalid_argument("--realisations must be >= 1");
 
-  // the folder belongs to one experiment and one thread count per realisation
+  // The folder belongs to one experiment: the first process creates experiment.json
+  // (exclusively: shards starting at once cannot each write their own), every process
+  // compares it with its experiment.
+  fs::create_directories(out);
+  if (!fs::exists(copy)) create_text_exclusively(copy, e.source.dump(1) + "\n");
+  const nlohmann::json held = load_json_file(copy.string());
+  if (held != e.source)
+    throw std::invalid_argument(o.out + " holds a different experiment (" + copy.string() +
+                                " differs from " + source + " at " +
+                                json_difference(held, e.source) + "); use another --out folder");
+
+  // ... and one thread count per realisation; N only grows. ensemble.json is read and
+  // rewritten under DIR/.ensemble.lock so that concurrent shards do not undo each other.
+  const FileLock lock((out / ".ensemble.lock").string(), true);
   nlohmann::json ensemble_meta = nlohmann::json::object();
-  if (fs::exists(copy)) {
-    const nlohmann::json held = load_json_file(copy.string());
-    if (held != e.source)
-      throw std::invalid_argument(o.out + " holds a different experiment (" + copy.string() +
-                                  " differs from " + source + " at " +
-                                  json_difference(held, e.source) + "); use another --out folder");
-  }
   if (fs::exists(meta)) ensemble_meta = load_json_file(meta.string());
   int threads_per = o.threads_per_realisation > 0 ? o.threads_per_realisation : e.model.threads;
   if (o.threads_per_realisation <= 0 && ensemble_meta.contains("threads_per_realisation"))
@@ -559,15 +579,8 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
   e.model.threads = threads_per;
   std::int64_t n = o.realisations;
   if (n < 0) n = ensemble_meta.value("realisations", std::int64_t{1});
-  if (n < 1) throw std::invalid_argument("--realisations must be >= 1");
   if (ensemble_meta.contains("realisations"))
     n = std::max<std::int64_t>(n, ensemble_meta["realisations"].get<std::int64_t>());
-  const auto ks = shard_realisations(n, o.shard, o.shards);
-  if (!(o.checkpoint_every >= 0) || !(o.checkpoint_wall >= 0))
-    throw std::invalid_argument("checkpoint intervals must be >= 0");
-
-  fs::create_directories(out);
-  if (!fs::exists(copy)) write_text_atomically(copy.string(), e.source.dump(1) + "\n");
   write_text_atomically(
       meta.string(),
       nlohmann::json(
@@ -576,6 +589,20 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
            {"seed_rule", "realisation k uses realisation_seed(seed, k) (docs/FORMATS.md)"}})
               .dump(1) +
           "\n");
+  return {std::move(e), n};
+}
+
+EnsembleReport run_ensemble(const EnsembleOptions& o) {
+  const auto t0 = Clock::now();
+  shard_realisations(0, o.shard, o.shards);  // rejects a bad K/N before DIR is touched
+  if (!(o.checkpoint_every >= 0) || !(o.checkpoint_wall >= 0))
+    throw std::invalid_argument("checkpoint intervals must be >= 0");
+  const fs::path out(o.out);
+  PreparedEnsemble prepared = prepare_ensemble(o);
+  const Experiment& e = prepared.experiment;
+  const std::int64_t n = prepared.realisations;
+  const int threads_per = e.model.threads;
+  const auto ks = shard_realisations(n, o.shard, o.shards);
 
   // finished realisations (a valid state.h5) are skipped; a damaged one is reported, never
   // overwritten
@@ -668,8 +695,9 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
                                               std::to_string(o.shards) + ".json"
                                         : "summary.json";
   rep.summary_path = (out / name).string();
-  write_text_atomically(rep.summary_path,
-                        summary(e, o, n, outcomes, seconds_since(t0)).dump(1) + "\n");
+  write_text_atomically(
+      rep.summary_path,
+      ensemble_summary(e, o.out, n, o.shard, o.shards, outcomes, seconds_since(t0)).dump(1) + "\n");
   rep.outcomes = std::move(outcomes);
   return rep;
 }

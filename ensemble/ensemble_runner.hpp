@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "ensemble/experiment.hpp"
 
 namespace forceline::ensemble {
@@ -53,6 +55,24 @@ std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shar
 
 // DIR/realisation_00007
 std::string realisation_dir(const std::string& out, std::int64_t k);
+
+struct PreparedEnsemble {
+  Experiment experiment;  // with model.threads = threads per realisation
+  std::int64_t realisations = 0;
+};
+
+// Makes DIR an ensemble folder of the options' experiment, or checks that it is one:
+// DIR/experiment.json (created exclusively by the first process; a different experiment is
+// refused) and DIR/ensemble.json (N, only ever growing, and the threads per realisation,
+// fixed once set; rewritten under a lock). run_ensemble starts with it; `forceline slurm`
+// calls it before any job is queued.
+PreparedEnsemble prepare_ensemble(const EnsembleOptions& options);
+
+// The run summary (summary.json, docs/FORMATS.md) of the realisations in `outcomes`, built
+// from their state files in `dir`; `shard`/`shards` are recorded as given.
+nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std::int64_t n,
+                                int shard, int shards,
+                                const std::vector<RealisationOutcome>& outcomes, double run_wall);
 
 // Runs (or resumes) the ensemble; errors of one realisation are reported in its outcome
 // and the others go on. Throws only for problems with the ensemble itself (unreadable

@@ -13,6 +13,13 @@ std::string type_name(const nlohmann::json& v) {
 }
 }  // namespace
 
+std::string json_difference(const nlohmann::json& a, const nlohmann::json& b) {
+  const auto d = nlohmann::json::diff(a, b);
+  if (d.empty()) return "";
+  const auto& op = d.front();
+  return op.value("path", std::string("/")) + " (" + op.value("op", std::string("?")) + ")";
+}
+
 nlohmann::json load_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open file");

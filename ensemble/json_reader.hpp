@@ -19,6 +19,9 @@ class ConfigError : public std::runtime_error {
 // Parses a JSON file; a syntax error names the file, line and column.
 nlohmann::json load_json_file(const std::string& path);
 
+// Where two documents first differ, as "/stop/max_time (replace)"; "" when equal.
+std::string json_difference(const nlohmann::json& a, const nlohmann::json& b);
+
 class JsonReader {
  public:
   JsonReader(const nlohmann::json& j, std::string file, std::string path = "")
