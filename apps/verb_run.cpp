@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
 
@@ -29,7 +30,8 @@ bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
   --resume                     DIR must hold an ensemble; EXPERIMENT.json may be left out
   --checkpoint-every SIMTIME   checkpoint every SIMTIME of simulated time (default off)
   --checkpoint-wall SECONDS    checkpoint every SECONDS of wall time (default 600; 0 off)
-  --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N)
+  --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N);
+                               shards may share DIR; `forceline merge` joins them
   --restart-corrupt            a realisation whose checkpoint is unreadable starts again
                                from scratch (the bad file is kept as checkpoint.h5.corrupt)
   --log                        log lines instead of the live display even on a terminal
@@ -51,23 +53,8 @@ extern "C" void on_signal(int sig) {
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  auto number = [](const std::string& opt, const std::string& v) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size()) throw std::invalid_argument(opt + ": expected a number, got '" + v + "'");
-    return x;
-  };
-  auto integer = [&](const std::string& opt, const std::string& v) {
-    const double x = number(opt, v);
-    if (x != static_cast<double>(static_cast<long long>(x)))
-      throw std::invalid_argument(opt + ": expected an integer, got '" + v + "'");
-    return static_cast<long long>(x);
-  };
+  const auto number = parse_number;
+  const auto integer = parse_integer;
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {

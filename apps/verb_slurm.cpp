@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/slurm_job.hpp"
@@ -70,18 +71,6 @@ int verb_slurm(const Args& args) {
   job.shards = 0;
   bool submit = false;
   std::string name;
-  auto integer = [](const std::string& opt, const std::string& v) {
-    std::size_t used = 0;
-    long long x = 0;
-    try {
-      x = std::stoll(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size() || v.empty())
-      throw std::invalid_argument(opt + ": expected an integer, got '" + v + "'");
-    return x;
-  };
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {
@@ -92,17 +81,17 @@ int verb_slurm(const Args& args) {
       std::fputs(kHelp, stdout);
       return 0;
     } else if (opt == "--shards") {
-      job.shards = static_cast<int>(integer(opt, value()));
+      job.shards = static_cast<int>(parse_integer(opt, value()));
       if (job.shards < 1) throw std::invalid_argument("--shards must be >= 1");
     } else if (opt == "--out") {
       run.out = value();
     } else if (opt == "--realisations") {
-      run.realisations = integer(opt, value());
+      run.realisations = parse_integer(opt, value());
       if (run.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
     } else if (opt == "--cpus-per-task") {
-      job.cpus_per_task = static_cast<int>(integer(opt, value()));
+      job.cpus_per_task = static_cast<int>(parse_integer(opt, value()));
     } else if (opt == "--threads-per-realisation") {
-      run.threads_per_realisation = static_cast<int>(integer(opt, value()));
+      run.threads_per_realisation = static_cast<int>(parse_integer(opt, value()));
       if (run.threads_per_realisation < 1)
         throw std::invalid_argument("--threads-per-realisation must be >= 1");
     } else if (opt == "--time") {

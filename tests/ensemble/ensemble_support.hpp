@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ensemble/ensemble_runner.hpp"
 #include "ensemble/state_file.hpp"
 
 namespace forceline::test {
@@ -38,6 +39,23 @@ inline nlohmann::json tiny_box() {
   })");
 }
 inline constexpr int kTinyCount = 30;
+
+// Options of a test ensemble: one thread per realisation, no wall-clock checkpoints, log
+// lines (to nowhere unless `progress` is set).
+inline ensemble::EnsembleOptions ensemble_options(const std::string& experiment,
+                                                  const std::string& out, std::int64_t realisations,
+                                                  int threads) {
+  ensemble::EnsembleOptions o;
+  o.experiment = experiment;
+  o.out = out;
+  o.realisations = realisations;
+  o.threads = threads;
+  o.threads_per_realisation = 1;
+  o.checkpoint_wall = 0;
+  o.progress = nullptr;
+  o.progress_mode = 0;
+  return o;
+}
 
 // A fresh folder under the build tree.
 inline std::string scratch(const std::string& name) {

@@ -23,14 +23,8 @@ const Ensemble& tiny_ensemble() {
     Ensemble r;
     const std::string dir = test::scratch("analysis_ensemble");
     const std::string exp = test::write_json(dir + "/tiny.json", test::tiny_box());
-    ensemble::EnsembleOptions o;
-    o.experiment = exp;
-    o.out = dir + "/out";
-    o.realisations = 3;
-    o.threads = 2;
-    o.progress = nullptr;
-    o.progress_mode = 0;
-    o.checkpoint_wall = 0;
+    auto o = test::ensemble_options(exp, dir + "/out", 3, 2);
+    o.threads_per_realisation = 0;  // the experiment's
     const auto rep = ensemble::run_ensemble(o);
     REQUIRE(rep.ok());
     r.e = ensemble::read_experiment(o.out + "/experiment.json");

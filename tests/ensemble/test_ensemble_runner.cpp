@@ -37,14 +37,7 @@ std::string checkpoint_of(const std::string& dir, std::int64_t k) {
 
 ensemble::EnsembleOptions options(const std::string& experiment, const std::string& out,
                                   int threads) {
-  ensemble::EnsembleOptions o;
-  o.experiment = experiment;
-  o.out = out;
-  o.realisations = kN;
-  o.threads = threads;
-  o.threads_per_realisation = 1;
-  o.checkpoint_wall = 0;
-  o.progress_mode = 0;
+  auto o = test::ensemble_options(experiment, out, kN, threads);
   o.progress = std::fopen((out + ".log").c_str(), "a");
   return o;
 }

@@ -48,15 +48,7 @@ int run_cli(const std::vector<std::string>& args, std::string* output = nullptr)
 
 // Runs shard K/N (1/1: the whole ensemble) of the tiny box into `out`, one at a time.
 void run_shard(const std::string& experiment, const std::string& out, int shard, int shards) {
-  ensemble::EnsembleOptions o;
-  o.experiment = experiment;
-  o.out = out;
-  o.realisations = kN;
-  o.threads = 1;
-  o.threads_per_realisation = 1;
-  o.checkpoint_wall = 0;
-  o.progress = nullptr;
-  o.progress_mode = 0;
+  auto o = test::ensemble_options(experiment, out, kN, 1);
   o.shard = shard;
   o.shards = shards;
   const auto rep = ensemble::run_ensemble(o);
