@@ -29,7 +29,8 @@ bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
   --resume                     DIR must hold an ensemble; EXPERIMENT.json may be left out
   --checkpoint-every SIMTIME   checkpoint every SIMTIME of simulated time (default off)
   --checkpoint-wall SECONDS    checkpoint every SECONDS of wall time (default 600; 0 off)
-  --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N)
+  --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N);
+                               shards may share DIR; `forceline merge` joins them
   --restart-corrupt            a realisation whose checkpoint is unreadable starts again
                                from scratch (the bad file is kept as checkpoint.h5.corrupt)
   --log                        log lines instead of the live display even on a terminal
@@ -43,8 +44,8 @@ static); 1 some failed (named on stderr); 130/143 interrupted.
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  auto number = parse_number;
-  auto integer = parse_integer;
+  const auto number = parse_number;
+  const auto integer = parse_integer;
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {
