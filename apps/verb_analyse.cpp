@@ -13,14 +13,20 @@ namespace forceline::apps {
 namespace {
 const char* kHelp = R"(usage: forceline analyse DIR [--out FILE.h5] [--bin B] [--walks N] [--seed S]
                          [--walk-force total|normal] [--line-force normal|total]
-                         [--allow-not-static]
+                         [--allow-not-static] [--no-flow] [--dense F]
 
 Reads DIR/experiment.json and every DIR/realisation_*/state.h5 (one at a time), and writes
 FILE.h5 (default DIR/analysis.h5) with force lines, random-walk lines, coarse-grained
 stress, fabric, coordination, drift u and diffusivity D, boundary tractions from the DEM
 and from the random walks with ensemble standard errors, and the weight balances; plus
-FILE_*.csv profiles in the layout `forceline closure --compare` reads.
-Options are recorded in the output (docs/FORMATS.md).
+FILE_*.csv profiles in the layout `forceline closure --compare` reads. Piles also get the
+cubic drift fit of eq. 2.7b (s = r / R_z from the ensemble's free surface).
+
+Where realisations have deposition snapshots (DIR/realisation_*/snapshot_*.h5, the
+experiment's "snapshots"), it also writes group /flow: per snapshot time the binned mean
+velocity, the displacement to the next snapshot, solid fraction, release time, and
+streamlines and force lines where the solid fraction is at least F (--dense, 0.35).
+--no-flow skips them. Options are recorded in the output (docs/FORMATS.md).
 )";
 }  // namespace
 
@@ -58,6 +64,12 @@ int verb_analyse(const Args& args) {
       opt.network.line_force = force(value());
     } else if (s == "--allow-not-static") {
       opt.allow_not_static = true;
+    } else if (s == "--no-flow") {
+      opt.flow = false;
+    } else if (s == "--dense") {
+      opt.dense = std::stod(value());
+      if (!(opt.dense > 0 && opt.dense < 1))
+        throw std::invalid_argument("--dense must be in (0, 1)");
     } else if (!s.empty() && s[0] == '-') {
       throw std::invalid_argument("unknown option " + s + " (see forceline analyse --help)");
     } else if (dir.empty()) {
@@ -100,6 +112,10 @@ int verb_analyse(const Args& args) {
   std::printf("random-walk weight conservation: worst relative error %.2e\n", worst_walk);
   std::printf("diffusivity D_x = %.3f d_p (fit over depth %.1f..%.1f)\n", r.diffusivity.D_x,
               r.diffusivity.fit_lo, r.diffusivity.fit_hi);
+  std::size_t snapshot_times = 0;
+  for (const auto& f : r.flow.snapshots) snapshot_times += f.states > 0 ? 1 : 0;
+  if (snapshot_times > 0)
+    std::printf("deposition flow: %zu snapshot times (group /flow)\n", snapshot_times);
   std::printf("wrote %s (+ CSV profiles)\n", out.c_str());
   return 0;
 }

@@ -7,17 +7,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <filesystem>
+
 #include "ensemble/hdf5_file.hpp"
+#include "ensemble/measures.hpp"
 #include "ensemble/reducers/drift_fits.hpp"
 
 namespace forceline::ensemble::reducers {
-
-ContactNetwork network_from_state(const ParticleState& s) {
-  double gravity = 1.0;
-  if (s.provenance.experiment.contains("gravity"))
-    gravity = -s.provenance.experiment["gravity"][2].get<double>();
-  return make_network(s.particles, s.contacts, s.walls, gravity, s.planar);
-}
 
 namespace {
 
@@ -52,7 +48,32 @@ BinGrid make_grid(const Experiment& e, double bin) {
   g.c0 = g.axisymmetric ? 0.0 : -span;
   g.z0 = base;
   g.nz = std::max(1, static_cast<int>(std::ceil(height / bin)));
+  // a 3-D rectangular silo's bins span the box along y (its period)
+  if (!g.axisymmetric && !e.planar) g.thickness = box.length(1);
   return g;
+}
+
+// The points of the cubic fit (eq. 2.7b): every bin with walks in the depth window, at
+// c = r (or |x|: a 2-D pile folded about its axis, u_x odd), weighted by its step count.
+DriftPoints pile_drift_points(const AnalysisResult& r, const AnalysisOptions& opt) {
+  const auto& g = r.grid;
+  const auto u = r.drift.u();
+  DriftPoints p;
+  for (int k = 0; k < g.nz; ++k) {
+    const double z = g.centre_z(k) - g.z0;
+    const double depth = r.height - z;
+    if (depth < opt.depth_window_lo * r.height || depth > opt.depth_window_hi * r.height) continue;
+    for (int i = 0; i < g.nc; ++i) {
+      const auto b = static_cast<std::size_t>(k * g.nc + i);
+      if (r.drift.steps[b] == 0 || !std::isfinite(u[b])) continue;
+      const double c = g.centre_c(i);
+      p.c.push_back(std::fabs(c));
+      p.z.push_back(z);
+      p.u.push_back(c < 0 ? -u[b] : u[b]);
+      p.weight.push_back(static_cast<double>(r.drift.steps[b]));
+    }
+  }
+  return p;
 }
 
 void accumulate(std::vector<std::vector<double>>& per_state, const std::vector<double>& v) {
@@ -88,8 +109,14 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
                               const AnalysisOptions& opt) {
   if (states.empty()) throw std::runtime_error("no static state to analyse");
   const BinGrid grid = make_grid(e, opt.bin);
-  AnalysisResult r(grid);
+  AnalysisResult r(grid, e, opt.network.line_force);
   r.planar = e.planar;
+  r.pile = e.geometry == "pile";
+  const double span = grid.axisymmetric ? grid.c0 + grid.nc * grid.dc : -grid.c0;
+  r.surface.bin = opt.surface_bin;
+  const auto n_surface = static_cast<std::size_t>(std::ceil(span / opt.surface_bin));
+  r.surface.height_sum.assign(n_surface, 0.0);
+  r.surface.states.assign(n_surface, 0);
   r.tractions.base_top = e.base ? e.base->top : 0.0;
   r.tractions.base_grid = grid;
   r.tractions.base_grid.nz = 1;
@@ -118,8 +145,9 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     const SweepResult sw = exact_sweep(n, g);
     r.walk_conservation.push_back(sw.conservation_error());
     r.stranded_fraction.push_back(sw.weight > 0 ? sw.stranded / sw.weight : 0.0);
-    // per-realisation partial sums, merged in realisation order: any sharding of the
-    // ensemble merges to bitwise the same fields
+    // per-realisation partial sums folded in realisation order: however the run was
+    // sharded, the same states give bitwise the same fields (summing groups of realisations
+    // first would reassociate the floating-point sums)
     Fields fs(grid);
     fs.add(n, sw, g, opt.network);
     r.fields.merge(fs);
@@ -157,7 +185,17 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
       var_y[q] += d.var_y[q] * static_cast<double>(d.groups[q]);
       groups[q] += d.groups[q];
     }
+    for (const auto& sp : free_surface(st.particles, grid.axisymmetric, grid.axis_x, grid.axis_y,
+                                       span, opt.surface_bin, true)) {
+      const auto q = static_cast<std::size_t>(std::floor(sp.coord / opt.surface_bin));
+      if (q >= n_surface) continue;
+      r.surface.height_sum[q] += sp.height - grid.z0;
+      ++r.surface.states[q];
+    }
     r.states.push_back(states[sidx]);
+    // the deposition snapshots beside the state, one at a time
+    if (opt.flow)
+      r.flow.add_realisation(std::filesystem::path(states[sidx]).parent_path().string());
   }
   // fill height H: top of the highest bin holding grains (from the merged sums)
   for (int k = 0; k < grid.nz; ++k)
@@ -211,24 +249,39 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     }
     if (sdz > 0) r.u_profile.value[static_cast<std::size_t>(i)] = sdx / sdz;
   }
-  // lines from seeds along the top, one per lateral bin
-  const auto lc = Fields::mean(r.fields.line_c, r.fields.line_n),
-             lz = Fields::mean(r.fields.line_z, r.fields.line_n);
-  const auto wc = Fields::mean(r.fields.rw_c, r.fields.rw_n),
-             wz = Fields::mean(r.fields.rw_z, r.fields.rw_n);
-  for (int i = 0; i < grid.nc; ++i) {
-    // the seed: the highest bin centre of this column with data
-    for (int k = grid.nz - 1; k >= 0; --k) {
-      const auto b = static_cast<std::size_t>(k * grid.nc + i);
-      if (r.fields.line_n[b] == 0 ||
-          (k + 1 < grid.nz && r.fields.line_n[b + static_cast<std::size_t>(grid.nc)] > 0))
-        continue;
-      r.force_lines.push_back(trace_line(grid, lc, lz, grid.centre_c(i), grid.centre_z(k)));
-      r.rw_lines.push_back(trace_line(grid, wc, wz, grid.centre_c(i), grid.centre_z(k)));
-      break;
-    }
-  }
+  // lines from seeds along the top, one per lateral bin; random-walk lines from the same seeds
+  r.force_lines =
+      trace_from_top(grid, r.fields.line_n, Fields::mean(r.fields.line_c, r.fields.line_n),
+                     Fields::mean(r.fields.line_z, r.fields.line_n));
+  r.rw_lines = trace_from_top(grid, r.fields.line_n, Fields::mean(r.fields.rw_c, r.fields.rw_n),
+                              Fields::mean(r.fields.rw_z, r.fields.rw_n));
   return r;
+}
+
+std::vector<double> Surface::coordinate() const {
+  std::vector<double> c(height_sum.size());
+  for (std::size_t q = 0; q < c.size(); ++q) c[q] = (static_cast<double>(q) + 0.5) * bin;
+  return c;
+}
+
+std::vector<double> Surface::height() const {
+  std::vector<double> h(height_sum.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t q = 0; q < h.size(); ++q)
+    if (states[q] > 0) h[q] = height_sum[q] / static_cast<double>(states[q]);
+  return h;
+}
+
+double Surface::radius_at(double z) const {
+  const auto h = height();
+  const auto c = coordinate();
+  for (std::size_t q = h.size(); q-- > 0;) {
+    if (!(h[q] >= z)) continue;
+    // the next bin outwards with grains is below z (or there is none: the pile's edge)
+    for (std::size_t p = q + 1; p < h.size(); ++p)
+      if (std::isfinite(h[p])) return c[q] + (h[q] - z) / (h[q] - h[p]) * (c[p] - c[q]);
+    return c[q] + 0.5 * bin;
+  }
+  return 0.0;
 }
 
 void write_analysis(const std::string& path, const AnalysisResult& r, const AnalysisOptions& opt) {
@@ -253,7 +306,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     double s = 0, vol = 0;
     for (int i = 0; i < g.nc; ++i) {
       const auto b = static_cast<std::size_t>(k * g.nc + i);
-      const double V = r.fields.bin_volume(i, k, r.planar);
+      const double V = g.volume(i);
       s += r.fields.s_zz[b] * V;
       vol += V;
     }
@@ -312,6 +365,17 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     fl.write("fabric_cz", Fields::mean(r.fields.fab_cz, r.fields.contacts), nc);
     fl.write("fabric_zz", Fields::mean(r.fields.fab_zz, r.fields.contacts), nc);
     fl.write("coordination", Fields::mean(r.fields.particle_contacts, r.fields.particles), nc);
+    fl.write("release_time", Fields::mean(r.fields.release, r.fields.released), nc);
+    const double deposition_end = r.fields.deposition_end / std::max(1, r.fields.states);
+    fl.set_attribute("deposition_end", deposition_end);
+    auto sg = root.create_group("surface");
+    sg.write("coordinate", r.surface.coordinate());
+    sg.write("height", r.surface.height());
+    sg.write("states", r.surface.states);
+    sg.set_attribute("definition",
+                     "mean over states of the highest sphere top per lateral bin (bin attribute), "
+                     "smoothed over three bins; Cartesian folded to |x|; heights above the base");
+    sg.set_attribute("bin", r.surface.bin);
     auto drift = root.create_group("drift");
     drift.write("u", r.drift.u(), nc);
     drift.write("steps", r.drift.steps, nc);
@@ -326,6 +390,31 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
       else
         forms = {"linear", "sinh"};
       const double R = std::max(1.0, g.c0 + g.nc * g.dc);
+      if (r.pile) {  // eq. 2.7b on every bin with walks in the depth window, s = c / R_z
+        const DriftPoints pts = pile_drift_points(r, opt);
+        try {
+          const DriftFit fit =
+              fit_drift("cubic", pts, [&](double z) { return r.surface.radius_at(z); });
+          auto fg = fits.create_group("cubic");
+          fg.write("params", fit.params);
+          fg.set_attribute("rms", fit.rms);
+          fg.set_attribute("points", static_cast<std::int64_t>(fit.points));
+          std::vector<double> s, u, w;
+          for (std::size_t q = 0; q < pts.c.size(); ++q) {
+            const double R = r.surface.radius_at(pts.z[q]);
+            if (!(R > 0)) continue;
+            s.push_back(pts.c[q] / R);
+            u.push_back(pts.u[q]);
+            w.push_back(pts.weight[q]);
+          }
+          fg.write("s", s);
+          fg.write("u", u);
+          fg.write("weight", w);
+          fg.set_attribute("scale", "R_z: radius of /surface at the bin's height");
+        } catch (const std::runtime_error&) {
+          // too few bins with walks
+        }
+      }
       for (const auto& form : forms) {
         try {
           const DriftFit fit = fit_drift(form, r.u_profile.coordinate, r.u_profile.value, R);
@@ -340,7 +429,8 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
       }
       fits.set_attribute("forms",
                          "linear: u = a c; sinh: u = A sinh(b c); power: u = A (r/R)^b; "
-                         "exponential: u = A + B exp(b r); params in that order");
+                         "exponential: u = A + B exp(b r); cubic (piles, eq. 2.7b): u = a s + "
+                         "b s^2 + c s^3, s = r / R_z (2-D: |x|, u folded); params in that order");
     }
     drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " +
                                             std::to_string(opt.depth_window_hi) + " H");
@@ -358,20 +448,9 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     bal.write("walk_conservation", r.walk_conservation);
     bal.write("stranded_fraction", r.stranded_fraction);
     auto lines = root.create_group("lines");
-    auto write_lines = [&](const std::string& name,
-                           const std::vector<std::vector<std::pair<double, double>>>& ls) {
-      auto gr = lines.create_group(name);
-      for (std::size_t q = 0; q < ls.size(); ++q) {
-        std::vector<double> xy;
-        for (const auto& p : ls[q]) {
-          xy.push_back(p.first);
-          xy.push_back(p.second - g.z0);
-        }
-        gr.write(std::to_string(q), xy, 2);
-      }
-    };
-    write_lines("force", r.force_lines);
-    write_lines("random_walk", r.rw_lines);
+    write_lines(lines, "force", r.force_lines, g.z0);
+    write_lines(lines, "random_walk", r.rw_lines, g.z0);
+    if (!r.flow.empty()) write_flow(root, r.flow, opt.dense, deposition_end);
     // the closure's comparison layout (docs/CLOSURE.md)
     auto profile = [&](const std::string& name, const Profile& p) {
       auto gr = root.create_group(name);

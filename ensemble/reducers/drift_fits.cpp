@@ -1,7 +1,6 @@
 #include "ensemble/reducers/drift_fits.hpp"
 
 #include <cmath>
-#include <functional>
 #include <stdexcept>
 
 namespace forceline::ensemble::reducers {
@@ -9,36 +8,56 @@ namespace forceline::ensemble::reducers {
 namespace {
 
 struct Data {
-  std::vector<double> c, u;
+  std::vector<double> x, u, w;  // x: c, or c / scale for the power law and the cubic
 };
+using Basis = std::vector<std::function<double(double)>>;
 
-// Best linear coefficients of u ~ sum_k p_k g_k(c) (k <= 2) and the residual.
-double linear_ls(const Data& d, const std::vector<std::function<double(double)>>& g,
-                 std::vector<double>& p) {
-  const std::size_t m = g.size();
-  double A[2][2] = {{0, 0}, {0, 0}}, y[2] = {0, 0};
-  for (std::size_t q = 0; q < d.c.size(); ++q) {
-    double v[2];
-    for (std::size_t k = 0; k < m; ++k) v[k] = g[k](d.c[q]);
-    for (std::size_t k = 0; k < m; ++k) {
-      y[k] += v[k] * d.u[q];
-      for (std::size_t l = 0; l < m; ++l) A[k][l] += v[k] * v[l];
-    }
+// Best linear coefficients p of u ~ sum_k p_k g_k(x) in the weighted least-squares sense,
+// and the weighted residual. Householder QR of diag(sqrt w) G, not the normal equations, so
+// exact data give the coefficients to round-off.
+double linear_ls(const Data& d, const Basis& g, std::vector<double>& p) {
+  const std::size_t n = d.x.size(), m = g.size();
+  std::vector<double> A(n * m), y(n);
+  for (std::size_t q = 0; q < n; ++q) {
+    const double sw = std::sqrt(d.w[q]);
+    for (std::size_t k = 0; k < m; ++k) A[q * m + k] = sw * g[k](d.x[q]);
+    y[q] = sw * d.u[q];
   }
   p.assign(m, 0.0);
-  if (m == 1) {
-    p[0] = A[0][0] > 0 ? y[0] / A[0][0] : 0.0;
-  } else {
-    const double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
-    if (det == 0) return INFINITY;
-    p[0] = (y[0] * A[1][1] - y[1] * A[0][1]) / det;
-    p[1] = (A[0][0] * y[1] - A[1][0] * y[0]) / det;
+  if (n < m) return INFINITY;
+  std::vector<double> v(n);
+  for (std::size_t k = 0; k < m; ++k) {
+    double norm = 0;
+    for (std::size_t q = k; q < n; ++q) norm += A[q * m + k] * A[q * m + k];
+    norm = std::sqrt(norm);
+    if (norm == 0) return INFINITY;  // a basis function vanishing on every point
+    const double alpha = A[k * m + k] > 0 ? -norm : norm;
+    double vv = 0;
+    for (std::size_t q = k; q < n; ++q) {
+      v[q] = A[q * m + k] - (q == k ? alpha : 0.0);
+      vv += v[q] * v[q];
+    }
+    auto reflect = [&](auto&& at) {  // x -= 2 v (v . x) / (v . v) on rows k..n-1
+      double dot = 0;
+      for (std::size_t q = k; q < n; ++q) dot += v[q] * at(q);
+      const double s = 2 * dot / vv;
+      for (std::size_t q = k; q < n; ++q) at(q) -= s * v[q];
+    };
+    for (std::size_t j = k; j < m; ++j)
+      reflect([&](std::size_t q) -> double& { return A[q * m + j]; });
+    reflect([&](std::size_t q) -> double& { return y[q]; });
+  }
+  for (std::size_t k = m; k-- > 0;) {
+    double s = y[k];
+    for (std::size_t j = k + 1; j < m; ++j) s -= A[k * m + j] * p[j];
+    if (A[k * m + k] == 0) return INFINITY;
+    p[k] = s / A[k * m + k];
   }
   double r = 0;
-  for (std::size_t q = 0; q < d.c.size(); ++q) {
+  for (std::size_t q = 0; q < n; ++q) {
     double f = 0;
-    for (std::size_t k = 0; k < m; ++k) f += p[k] * g[k](d.c[q]);
-    r += (d.u[q] - f) * (d.u[q] - f);
+    for (std::size_t k = 0; k < m; ++k) f += p[k] * g[k](d.x[q]);
+    r += d.w[q] * (d.u[q] - f) * (d.u[q] - f);
   }
   return r;
 }
@@ -68,42 +87,54 @@ double golden(double lo, double hi, const std::function<double(double)>& f) {
 
 }  // namespace
 
-DriftFit fit_drift(const std::string& form, const std::vector<double>& c,
-                   const std::vector<double>& u, double scale) {
+DriftFit fit_drift(const std::string& form, const DriftPoints& points,
+                   const std::function<double(double)>& scale_at) {
+  const bool scaled = form == "power" || form == "cubic";
   Data d;
-  for (std::size_t q = 0; q < c.size() && q < u.size(); ++q)
-    if (std::isfinite(u[q]) && (form != "power" || c[q] > 0)) {
-      d.c.push_back(c[q]);
-      d.u.push_back(u[q]);
+  double wsum = 0;
+  for (std::size_t q = 0; q < points.c.size(); ++q) {
+    const double w = q < points.weight.size() ? points.weight[q] : 1.0;
+    if (!std::isfinite(points.u[q]) || !(w > 0)) continue;
+    double x = points.c[q];
+    if (scaled) {
+      const double s = scale_at(q < points.z.size() ? points.z[q] : 0.0);
+      if (!(s > 0)) continue;
+      x /= s;
     }
+    if (form == "power" && !(x > 0)) continue;
+    d.x.push_back(x);
+    d.u.push_back(points.u[q]);
+    d.w.push_back(w);
+    wsum += w;
+  }
   DriftFit fit;
   fit.form = form;
-  fit.points = static_cast<int>(d.c.size());
-  if (d.c.size() < 3) throw std::runtime_error("drift fit '" + form + "': fewer than 3 points");
+  fit.points = static_cast<int>(d.x.size());
+  if (d.x.size() < 3) throw std::runtime_error("drift fit '" + form + "': fewer than 3 points");
   std::vector<double> p;
   double res = 0;
   if (form == "linear") {
     res = linear_ls(d, {[](double x) { return x; }}, p);
     fit.params = p;
+  } else if (form == "cubic") {  // eq. 2.7b, linear in its three coefficients
+    if (d.x.size() < 4) throw std::runtime_error("drift fit 'cubic': fewer than 4 points");
+    res = linear_ls(d,
+                    {[](double s) { return s; }, [](double s) { return s * s; },
+                     [](double s) { return s * s * s; }},
+                    p);
+    fit.params = p;
   } else if (form == "sinh" || form == "power" || form == "exponential") {
-    std::function<std::vector<std::function<double(double)>>(double)> basis;
+    std::function<Basis(double)> basis;
     double lo = 1e-4, hi = 1.0;
     if (form == "sinh") {
-      basis = [](double b) {
-        return std::vector<std::function<double(double)>>{
-            [b](double x) { return std::sinh(b * x); }};
-      };
+      basis = [](double b) { return Basis{[b](double x) { return std::sinh(b * x); }}; };
     } else if (form == "power") {
       lo = 0.01;
       hi = 3.0;
-      basis = [scale](double b) {
-        return std::vector<std::function<double(double)>>{
-            [b, scale](double x) { return std::pow(x / scale, b); }};
-      };
+      basis = [](double b) { return Basis{[b](double x) { return std::pow(x, b); }}; };
     } else {
       basis = [](double b) {
-        return std::vector<std::function<double(double)>>{
-            [](double) { return 1.0; }, [b](double x) { return std::exp(b * x); }};
+        return Basis{[](double) { return 1.0; }, [b](double x) { return std::exp(b * x); }};
       };
     }
     const double b = golden(lo, hi, [&](double bb) { return linear_ls(d, basis(bb), p); });
@@ -112,10 +143,20 @@ DriftFit fit_drift(const std::string& form, const std::vector<double>& c,
     fit.params.push_back(b);
   } else {
     throw std::runtime_error("unknown drift form '" + form +
-                             "' (linear, sinh, power, exponential)");
+                             "' (linear, sinh, power, cubic, exponential)");
   }
-  fit.rms = std::sqrt(res / static_cast<double>(d.c.size()));
+  fit.rms = std::sqrt(res / wsum);
   return fit;
+}
+
+DriftFit fit_drift(const std::string& form, const std::vector<double>& c,
+                   const std::vector<double>& u, double scale) {
+  DriftPoints pts;
+  pts.c = c;
+  pts.u = u;
+  pts.u.resize(c.size(), NAN);
+  pts.weight.assign(c.size(), 1.0);
+  return fit_drift(form, pts, [scale](double) { return scale; });
 }
 
 }  // namespace forceline::ensemble::reducers

@@ -1,22 +1,12 @@
 #include "ensemble/reducers/fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace forceline::ensemble::reducers {
 
 namespace {
-// Lateral unit vector at a point: e_r (toroidal) or e_x.
-void lateral_axis(const BinGrid& g, double x, double y, double& ex, double& ey) {
-  if (!g.axisymmetric) {
-    ex = 1;
-    ey = 0;
-    return;
-  }
-  const double r = std::hypot(x - g.axis_x, y - g.axis_y);
-  ex = r > 0 ? (x - g.axis_x) / r : 1.0;
-  ey = r > 0 ? (y - g.axis_y) / r : 0.0;
-}
 void add_unit(std::vector<double>& c, std::vector<double>& z, std::vector<double>& n, long bin,
               double vc, double vz) {
   const double m = std::hypot(vc, vz);
@@ -27,44 +17,45 @@ void add_unit(std::vector<double>& c, std::vector<double>& z, std::vector<double
 }
 }  // namespace
 
-Fields::Fields(const BinGrid& g) : grid(g) {
-  for (auto* v : {&line_c, &line_z, &line_n, &rw_c, &rw_z, &rw_n, &s_cc, &s_cz, &s_zz, &fab_cc,
-                  &fab_cz, &fab_zz, &contacts, &particles, &particle_contacts})
-    v->assign(g.size(), 0.0);
+void add_force_lines(const ContactNetwork& n, const Incidence& inc, const BinGrid& grid,
+                     ForceChoice which, std::vector<double>& c, std::vector<double>& z,
+                     std::vector<double>& count) {
+  for (std::size_t i = 0; i < n.particles(); ++i) {
+    if (n.frozen[i]) continue;
+    double ex, ey, f[3];
+    grid.lateral_axis(n.x[i], n.y[i], ex, ey);
+    force_below(n, inc, i, which, f);
+    add_unit(c, z, count, grid.index(grid.lateral(n.x[i], n.y[i]), n.z[i]), f[0] * ex + f[1] * ey,
+             f[2]);
+  }
 }
 
-double Fields::bin_volume(int i, int /*k*/, bool planar) const {
-  if (grid.axisymmetric) {
-    const double r0 = grid.c0 + i * grid.dc, r1 = r0 + grid.dc;
-    return M_PI * (r1 * r1 - std::max(0.0, r0) * std::max(0.0, r0)) * grid.dz;
-  }
-  return grid.dc * grid.dz * (planar ? 1.0 : 1.0);  // per unit length along y
+Fields::Fields(const BinGrid& g) : grid(g) {
+  for (auto* v : {&line_c, &line_z, &line_n, &rw_c, &rw_z, &rw_n, &s_cc, &s_cz, &s_zz, &fab_cc,
+                  &fab_cz, &fab_zz, &contacts, &particles, &particle_contacts, &release, &released})
+    v->assign(g.size(), 0.0);
 }
 
 void Fields::add(const ContactNetwork& n, const SweepResult& sweep, const WalkGraph& g,
                  const NetworkOptions& opt) {
   const Incidence inc = incidence(n);
+  add_force_lines(n, inc, grid, opt.line_force, line_c, line_z, line_n);
+  double last_release = 0;
   for (std::size_t i = 0; i < n.particles(); ++i) {
     if (n.frozen[i]) continue;
     double ex, ey;
-    lateral_axis(grid, n.x[i], n.y[i], ex, ey);
+    grid.lateral_axis(n.x[i], n.y[i], ex, ey);
     const long bin = grid.index(grid.lateral(n.x[i], n.y[i]), n.z[i]);
+    const double t_rel = i < n.release_time.size() ? n.release_time[i] : -1.0;
+    last_release = std::max(last_release, t_rel);
     if (bin >= 0) {
       particles[static_cast<std::size_t>(bin)] += 1;
       particle_contacts[static_cast<std::size_t>(bin)] += inc.offsets[i + 1] - inc.offsets[i];
+      if (t_rel >= 0) {
+        release[static_cast<std::size_t>(bin)] += t_rel;
+        released[static_cast<std::size_t>(bin)] += 1;
+      }
     }
-    // force line: the force i exerts on its contacts below (minus the force on i)
-    double fx = 0, fy = 0, fz = 0;
-    for (auto q = inc.offsets[i]; q < inc.offsets[i + 1]; ++q) {
-      const auto k = static_cast<std::size_t>(inc.contacts[static_cast<std::size_t>(q)]);
-      if (!partner_below(n, k, i)) continue;
-      double f[3];
-      force_on(n, k, i, opt.line_force, f);
-      fx -= f[0];
-      fy -= f[1];
-      fz -= f[2];
-    }
-    add_unit(line_c, line_z, line_n, bin, fx * ex + fy * ey, fz);
     // random-walk line: sum_j n_ij F_ij / sum_j F_ij
     double rx = 0, ry = 0, rz = 0, sum = 0;
     for (auto e = g.offsets[i]; e < g.offsets[i + 1]; ++e) {
@@ -98,13 +89,12 @@ void Fields::add(const ContactNetwork& n, const SweepResult& sweep, const WalkGr
     const long bin = grid.index(grid.lateral(px, py), pz);
     if (bin < 0) continue;
     double ex, ey;
-    lateral_axis(grid, px, py, ex, ey);
+    grid.lateral_axis(px, py, ex, ey);
     const double f_c = (n.fnx[k] + n.ftx[k]) * ex + (n.fny[k] + n.fty[k]) * ey;
     const double f_z = n.fnz[k] + n.ftz[k];
     const double l_c = lx * ex + ly * ey;
     const auto ub = static_cast<std::size_t>(bin);
-    const int ic = static_cast<int>(bin % grid.nc), kz = static_cast<int>(bin / grid.nc);
-    const double V = bin_volume(ic, kz, n.planar);
+    const double V = grid.volume(static_cast<int>(bin % grid.nc));
     s_cc[ub] += f_c * l_c / V;
     s_cz[ub] += 0.5 * (f_c * lz + f_z * l_c) / V;
     s_zz[ub] += f_z * lz / V;
@@ -114,6 +104,7 @@ void Fields::add(const ContactNetwork& n, const SweepResult& sweep, const WalkGr
     fab_zz[ub] += n.nz[k] * n.nz[k];
     contacts[ub] += 1;
   }
+  deposition_end += last_release;
   ++states;
 }
 
@@ -136,6 +127,9 @@ void Fields::merge(const Fields& o) {
   add(contacts, o.contacts);
   add(particles, o.particles);
   add(particle_contacts, o.particle_contacts);
+  add(release, o.release);
+  add(released, o.released);
+  deposition_end += o.deposition_end;
   states += o.states;
 }
 
@@ -146,9 +140,8 @@ std::vector<double> Fields::mean(const std::vector<double>& sum, const std::vect
   return m;
 }
 
-std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::vector<double>& vc,
-                                                  const std::vector<double>& vz, double c0,
-                                                  double z0, double h, int max_steps) {
+Line trace_line(const BinGrid& g, const std::vector<double>& vc, const std::vector<double>& vz,
+                double c0, double z0, double h, int max_steps, bool downwards) {
   // bilinear interpolation between bin centres; false where any corner is undefined
   auto field = [&](double c, double z, double& dc, double& dz) {
     const double fi = (c - g.c0) / g.dc - 0.5, fk = (z - g.z0) / g.dz - 0.5;
@@ -172,26 +165,31 @@ std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::v
       tk = g.nz == 1 ? 0 : 1;
     }
     if (c < g.c0 || c > g.c0 + g.nc * g.dc || z < g.z0 || z > g.z0 + g.nz * g.dz) return false;
+    // the line ends where the bin holding the point has no data; next to empty bins (a free
+    // surface, the edge of the packing) it interpolates between the corners that have data
+    const int own_i = std::min(g.nc - 1, static_cast<int>(std::floor((c - g.c0) / g.dc)));
+    const int own_k = std::min(g.nz - 1, static_cast<int>(std::floor((z - g.z0) / g.dz)));
+    const auto own = static_cast<std::size_t>(own_k * g.nc + own_i);
+    if (std::isnan(vc[own]) || std::isnan(vz[own])) return false;
     double a = 0, b = 0;
     for (int di = 0; di <= 1; ++di)
       for (int dk = 0; dk <= 1; ++dk) {
         const int ii = std::min(i + di, g.nc - 1), kk = std::min(k + dk, g.nz - 1);
         const double w = (di ? ti : 1 - ti) * (dk ? tk : 1 - tk);
         const auto q = static_cast<std::size_t>(kk * g.nc + ii);
-        if (w == 0) continue;
-        if (std::isnan(vc[q]) || std::isnan(vz[q])) return false;
-        a += w * vc[q];
+        if (w == 0 || std::isnan(vc[q]) || std::isnan(vz[q])) continue;
+        a += w * vc[q];  // the direction is normalised below: no need to renormalise w
         b += w * vz[q];
       }
     const double m = std::hypot(a, b);
     if (!(m > 0)) return false;
-    // oriented downwards
-    const double s = b > 0 ? -1.0 : 1.0;
+    // force lines are oriented downwards; a velocity is followed as it is
+    const double s = downwards && b > 0 ? -1.0 : 1.0;
     dc = s * a / m;
     dz = s * b / m;
     return true;
   };
-  std::vector<std::pair<double, double>> line{{c0, z0}};
+  Line line{{c0, z0}};
   double c = c0, z = z0;
   for (int s = 0; s < max_steps; ++s) {
     double k1c, k1z, k2c, k2z, k3c, k3z, k4c, k4z;
@@ -205,6 +203,22 @@ std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::v
     line.emplace_back(c, z);
   }
   return line;
+}
+
+std::vector<Line> trace_from_top(const BinGrid& g, const std::vector<double>& count,
+                                 const std::vector<double>& vc, const std::vector<double>& vz,
+                                 int max_steps, bool downwards) {
+  std::vector<Line> lines;
+  const auto nc = static_cast<std::size_t>(g.nc);
+  for (int i = 0; i < g.nc; ++i)
+    for (int k = g.nz - 1; k >= 0; --k) {
+      const auto b = static_cast<std::size_t>(k) * nc + static_cast<std::size_t>(i);
+      if (count[b] == 0 || (k + 1 < g.nz && count[b + nc] > 0)) continue;
+      lines.push_back(
+          trace_line(g, vc, vz, g.centre_c(i), g.centre_z(k), 0.25, max_steps, downwards));
+      break;
+    }
+  return lines;
 }
 
 void Tractions::resize() {
@@ -250,15 +264,10 @@ void Tractions::add(const ContactNetwork& n, const SweepResult& sweep) {
     if (base) {
       const long bin = g.index(g.lateral(bx, by), g.z0 + 0.5 * g.dz);
       if (bin < 0) continue;
-      double ex = 1, ey = 0;
-      if (g.axisymmetric) {
-        const double r = std::hypot(bx - g.axis_x, by - g.axis_y);
-        ex = r > 0 ? (bx - g.axis_x) / r : 1.0;
-        ey = r > 0 ? (by - g.axis_y) / r : 0.0;
-      } else if (bx < g.axis_x) {
-        ex = -1;  // Cartesian: "inwards" is towards the centre plane on both sides
-      }
-      base_zz[static_cast<std::size_t>(bin)] += gz;  // the base pushes up: compression
+      double ex, ey;
+      g.lateral_axis(bx, by, ex, ey);
+      if (!g.axisymmetric && bx < g.axis_x) ex = -1;  // "inwards": towards the centre plane
+      base_zz[static_cast<std::size_t>(bin)] += gz;   // the base pushes up: compression
       base_cz[static_cast<std::size_t>(bin)] += -(gx * ex + gy * ey);  // pushes inwards > 0
       base_rw[static_cast<std::size_t>(bin)] += F_rw;
     } else {

@@ -4,8 +4,10 @@
 // contacts below, normal part by default), random-walk lines (sum_j n_ij F_ij / sum_j F_ij,
 // n_ij from i to j), coarse-grained stress (compression positive, symmetric part of
 // (1/V) sum f (x) l over contacts whose contact point is in the bin), fabric (contact-normal
-// tensor) and coordination. Toroidal bins rotate every vector into the local (e_r, e_z)
-// frame before averaging. Lateral component "c" is x - axis_x (Cartesian) or r.
+// tensor), coordination and the mean release time (when the grains left the deposition
+// region: the deposition-time colouring of paper figs. 7d-f, 8d-f). Toroidal bins rotate every
+// vector into the local (e_r, e_z) frame before averaging. Lateral component "c" is x - axis_x
+// (Cartesian) or r.
 #include <vector>
 
 #include "ensemble/reducers/bins.hpp"
@@ -22,25 +24,41 @@ struct Fields {
   std::vector<double> s_cc, s_cz, s_zz;        // stress sums (divided by the bin volume)
   std::vector<double> fab_cc, fab_cz, fab_zz, contacts;
   std::vector<double> particles, particle_contacts;  // for the coordination per bin
+  std::vector<double> release, released;  // release-time sums over grains that left the region
+  double deposition_end = 0;  // sum over states of the last release time (T of paper fig. 7)
   int states = 0;
 
   explicit Fields(const BinGrid& g);
   void add(const ContactNetwork& n, const SweepResult& sweep, const WalkGraph& g,
            const NetworkOptions& opt);
   void merge(const Fields& o);
-  double bin_volume(int i, int k, bool planar) const;
 
   // Mean direction per bin (sum / count; NaN where empty) for a field's sums.
   static std::vector<double> mean(const std::vector<double>& sum, const std::vector<double>& count);
 };
 
+// Adds the force-line unit vector f_a / |f_a| of every mobile grain (force_below, in its
+// bin's (c, z) frame) to per-bin sums c, z and their count: the static fields and the
+// deposition snapshots share it.
+void add_force_lines(const ContactNetwork& n, const Incidence& inc, const BinGrid& grid,
+                     ForceChoice which, std::vector<double>& c, std::vector<double>& z,
+                     std::vector<double>& count);
+
+using Line = std::vector<std::pair<double, double>>;  // (c, z) points
+
 // Traces a line tangent to the field (c, z components, bilinear interpolation between bin
 // centres) from a seed, by RK4 with step h (d_p) along the unit direction, oriented
-// downwards; stops where the field is undefined, leaves the grid, or after max_steps.
-std::vector<std::pair<double, double>> trace_line(const BinGrid& g, const std::vector<double>& vc,
-                                                  const std::vector<double>& vz, double c0,
-                                                  double z0, double h = 0.25,
-                                                  int max_steps = 20000);
+// downwards (force lines) or along the field (`downwards` false: streamlines of a velocity);
+// stops where the field is undefined, leaves the grid, or after max_steps.
+Line trace_line(const BinGrid& g, const std::vector<double>& vc, const std::vector<double>& vz,
+                double c0, double z0, double h = 0.25, int max_steps = 20000,
+                bool downwards = true);
+
+// One line per column, seeded at the centre of the top bin of the column's highest run of
+// bins with count > 0 (the top of the packing there), traced by trace_line.
+std::vector<Line> trace_from_top(const BinGrid& g, const std::vector<double>& count,
+                                 const std::vector<double>& vc, const std::vector<double>& vz,
+                                 int max_steps = 20000, bool downwards = true);
 
 // Boundary tractions from the DEM (forces on frozen particles and walls) and from the random
 // walks (the weight arriving there), in lateral strips of the base (x or r) and height strips

@@ -19,6 +19,10 @@ ContactNetwork make_network(const core::Particles& p, const std::vector<core::Co
   n.radius = p.radius;
   n.mass = p.mass;
   n.fz = p.fz;
+  n.vx = p.vx;
+  n.vy = p.vy;
+  n.vz = p.vz;
+  n.release_time = p.release_time;
   n.frozen.resize(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) n.frozen[i] = (p.flags[i] & core::kFrozen) ? 1 : 0;
   n.gravity = gravity;
@@ -48,6 +52,13 @@ ContactNetwork from_simulation(const core::Simulation& sim) {
   return make_network(p, sim.contacts(), sim.config().walls, -sim.config().gravity[2], planar);
 }
 
+ContactNetwork network_from_state(const ParticleState& s) {
+  double gravity = 1.0;
+  if (s.provenance.experiment.contains("gravity"))
+    gravity = -s.provenance.experiment["gravity"][2].get<double>();
+  return make_network(s.particles, s.contacts, s.walls, gravity, s.planar);
+}
+
 bool partner_below(const ContactNetwork& n, std::size_t k, std::size_t p) {
   const auto a = static_cast<std::size_t>(n.a[k]);
   if (n.b[k] < 0) return p == a && n.nz[k] > 0;  // wall: contact point below a's centre
@@ -66,6 +77,18 @@ void force_on(const ContactNetwork& n, std::size_t k, std::size_t p, ForceChoice
     f[0] += s * n.ftx[k];
     f[1] += s * n.fty[k];
     f[2] += s * n.ftz[k];
+  }
+}
+
+void force_below(const ContactNetwork& n, const Incidence& inc, std::size_t p, ForceChoice which,
+                 double f[3]) {
+  f[0] = f[1] = f[2] = 0;
+  for (auto q = inc.offsets[p]; q < inc.offsets[p + 1]; ++q) {
+    const auto k = static_cast<std::size_t>(inc.contacts[static_cast<std::size_t>(q)]);
+    if (!partner_below(n, k, p)) continue;
+    double g[3];
+    force_on(n, k, p, which, g);
+    for (int d = 0; d < 3; ++d) f[d] -= g[d];
   }
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/simulation.hpp"
+#include "ensemble/state_file.hpp"
 
 namespace forceline::ensemble::reducers {
 
@@ -16,6 +17,8 @@ struct ContactNetwork {
   std::vector<std::int64_t> id;
   std::vector<double> x, y, z, radius, mass;
   std::vector<double> fz;             // total force z (m a_z incl. gravity) of mobile ones
+  std::vector<double> vx, vy, vz;     // velocities (snapshots during deposition)
+  std::vector<double> release_time;   // when the grain left the deposition region (< 0: not yet)
   std::vector<unsigned char> frozen;  // boundary particles (bumpy walls)
   // contacts
   std::vector<std::int32_t> a, b, wall;
@@ -40,6 +43,9 @@ ContactNetwork make_network(const core::Particles& p, const std::vector<core::Co
 // recorded contacts); residual forces fz are the particles' forces of that evaluation.
 ContactNetwork from_simulation(const core::Simulation& sim);
 
+// A state file's (or snapshot's) contact network, gravity from its experiment.
+ContactNetwork network_from_state(const ParticleState& s);
+
 // Which force defines the transition probabilities and the force-line vectors.
 enum class ForceChoice { total, normal };
 
@@ -62,5 +68,10 @@ struct Incidence {
   std::vector<std::int32_t> offsets, contacts;
 };
 Incidence incidence(const ContactNetwork& n);
+
+// f_a of the force lines (paper fig. 1c): the resultant of the forces particle p exerts on its
+// contacts below (minus the force they exert on p), normal part or total.
+void force_below(const ContactNetwork& n, const Incidence& inc, std::size_t p, ForceChoice which,
+                 double f[3]);
 
 }  // namespace forceline::ensemble::reducers

@@ -1,5 +1,6 @@
 // forceline analyse on a real (tiny) ensemble: balances on every state, totals of the
-// random-walk and DEM tractions, and exact merging of per-realisation sums.
+// random-walk and DEM tractions, and exact merging of per-realisation sums; the deposition
+// flow from the snapshots of a tiny "pile" (the tiny box with snapshots).
 #include <doctest/doctest.h>
 
 #include <cstring>
@@ -18,27 +19,46 @@ struct Ensemble {
   std::vector<std::string> states;
 };
 
+Ensemble run_tiny(const std::string& name, const nlohmann::json& experiment) {
+  Ensemble r;
+  const std::string dir = test::scratch(name);
+  const std::string exp = test::write_json(dir + "/tiny.json", experiment);
+  ensemble::EnsembleOptions o;
+  o.experiment = exp;
+  o.out = dir + "/out";
+  o.realisations = 3;
+  o.threads = 2;
+  o.progress = nullptr;
+  o.progress_mode = 0;
+  o.checkpoint_wall = 0;
+  const auto rep = ensemble::run_ensemble(o);
+  REQUIRE(rep.ok());
+  r.e = ensemble::read_experiment(o.out + "/experiment.json");
+  for (int k = 0; k < 3; ++k) r.states.push_back(ensemble::realisation_dir(o.out, k) + "/state.h5");
+  return r;
+}
+
 const Ensemble& tiny_ensemble() {
+  static const Ensemble ens = run_tiny("analysis_ensemble", test::tiny_box());
+  return ens;
+}
+
+// Snapshot pairs 0.02 apart while the first fill falls freely (it reaches the floor at
+// t ~ 3.7), then at t = 12 while it settles; analysed as a (2-D, walled) pile.
+constexpr double kFreeFall = 2.0, kShort = 0.02;
+const Ensemble& tiny_flow_ensemble() {
   static const Ensemble ens = [] {
-    Ensemble r;
-    const std::string dir = test::scratch("analysis_ensemble");
-    const std::string exp = test::write_json(dir + "/tiny.json", test::tiny_box());
-    ensemble::EnsembleOptions o;
-    o.experiment = exp;
-    o.out = dir + "/out";
-    o.realisations = 3;
-    o.threads = 2;
-    o.progress = nullptr;
-    o.progress_mode = 0;
-    o.checkpoint_wall = 0;
-    const auto rep = ensemble::run_ensemble(o);
-    REQUIRE(rep.ok());
-    r.e = ensemble::read_experiment(o.out + "/experiment.json");
-    for (int k = 0; k < 3; ++k)
-      r.states.push_back(ensemble::realisation_dir(o.out, k) + "/state.h5");
-    return r;
+    auto j = test::tiny_box();
+    j["geometry"] = "pile";
+    j["snapshots"] = {{"times", {kFreeFall, kFreeFall + kShort, 12.0, 12.0 + kShort}}};
+    return run_tiny("analysis_flow_ensemble", j);
   }();
   return ens;
+}
+
+template <class T>
+bool same(const std::vector<T>& x, const std::vector<T>& y) {
+  return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(T)) == 0;
 }
 
 }  // namespace
@@ -67,24 +87,191 @@ TEST_CASE("analyse: balances hold on every state and the tractions add up to the
   }
 }
 
-TEST_CASE("analyse: per-realisation sums merged in realisation order equal one pass bitwise") {
-  const auto& ens = tiny_ensemble();
+namespace {
+// Every sum of two analyses (fields, drift, tractions, flow) is bitwise the same.
+void check_same_sums(const Fields& f, const DriftField& d, const Tractions& t, const Flow& fl,
+                     const AnalysisResult& all) {
+  const Fields& g = all.fields;
+  int k = 0;
+  using Pair = std::pair<const std::vector<double>*, const std::vector<double>*>;
+  for (auto [x, y] : std::initializer_list<Pair>{{&f.line_c, &g.line_c},
+                                                 {&f.line_z, &g.line_z},
+                                                 {&f.line_n, &g.line_n},
+                                                 {&f.rw_c, &g.rw_c},
+                                                 {&f.rw_z, &g.rw_z},
+                                                 {&f.s_cc, &g.s_cc},
+                                                 {&f.s_cz, &g.s_cz},
+                                                 {&f.s_zz, &g.s_zz},
+                                                 {&f.fab_cc, &g.fab_cc},
+                                                 {&f.contacts, &g.contacts},
+                                                 {&f.particle_contacts, &g.particle_contacts},
+                                                 {&f.release, &g.release},
+                                                 {&f.released, &g.released}}) {
+    CAPTURE(k++);
+    CHECK(same(*x, *y));
+  }
+  CHECK(f.deposition_end == g.deposition_end);
+  CHECK(same(d.sum_dx, all.drift.sum_dx));
+  CHECK(same(d.sum_dz, all.drift.sum_dz));
+  CHECK(same(t.base_zz, all.tractions.base_zz));
+  CHECK(same(t.wall_rw, all.tractions.wall_rw));
+  REQUIRE(fl.snapshots.size() == all.flow.snapshots.size());
+  for (std::size_t s = 0; s < fl.snapshots.size(); ++s) {
+    CAPTURE(s);
+    const FlowFields &p = fl.snapshots[s], &q = all.flow.snapshots[s];
+    CHECK(p.states == q.states);
+    CHECK(same(p.mom_c, q.mom_c));
+    CHECK(same(p.mom_z, q.mom_z));
+    CHECK(same(p.displacement, q.displacement));
+    CHECK(same(p.line_z, q.line_z));
+    CHECK(same(p.release, q.release));
+    CHECK(p.interval == q.interval);
+  }
+}
+}  // namespace
+
+TEST_CASE("analyse: per-realisation sums folded in realisation order equal one pass bitwise") {
+  const auto& ens = tiny_flow_ensemble();
   AnalysisOptions opt;
   const AnalysisResult all = analyse_states(ens.e, ens.states, opt);
-  const AnalysisResult a = analyse_states(ens.e, {ens.states[0], ens.states[1]}, opt);
-  const AnalysisResult b = analyse_states(ens.e, {ens.states[2]}, opt);
-  Fields merged = a.fields;
-  merged.merge(b.fields);
-  DriftField drift = a.drift;
-  drift.merge(b.drift);
-  auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
-  };
-  CHECK(same(merged.line_c, all.fields.line_c));
-  CHECK(same(merged.s_zz, all.fields.s_zz));
-  CHECK(same(merged.rw_z, all.fields.rw_z));
-  CHECK(same(drift.sum_dx, all.drift.sum_dx));
-  CHECK(merged.states == 3);
+  REQUIRE(all.fields.states == 3);
+  REQUIRE(!all.flow.empty());
+  // {0, 1} then {2}, and {0} then {1} then {2}: left folds, as analyse_states itself sums
+  for (const bool singles : {false, true}) {
+    CAPTURE(singles);
+    const auto first = analyse_states(
+        ens.e, singles ? std::vector{ens.states[0]} : std::vector{ens.states[0], ens.states[1]},
+        opt);
+    Fields f = first.fields;
+    DriftField d = first.drift;
+    Tractions t = first.tractions;
+    Flow fl = first.flow;
+    for (std::size_t k = singles ? 1 : 2; k < 3; ++k) {
+      const auto next = analyse_states(ens.e, {ens.states[k]}, opt);
+      f.merge(next.fields);
+      d.merge(next.drift);
+      t.merge(next.tractions);
+      fl.merge(next.flow);
+    }
+    CHECK(f.states == 3);
+    check_same_sums(f, d, t, fl, all);
+  }
+  // {0} then the sum of {1, 2} is another association of the same floating-point sums:
+  // equal to round-off only (so shards of an analysis must be merged realisation by
+  // realisation; the states of a sharded run are read in realisation order anyway)
+  const auto a = analyse_states(ens.e, {ens.states[0]}, opt);
+  const auto bc = analyse_states(ens.e, {ens.states[1], ens.states[2]}, opt);
+  Fields f = a.fields;
+  f.merge(bc.fields);
+  for (std::size_t b = 0; b < f.s_zz.size(); ++b)
+    CHECK(f.s_zz[b] == doctest::Approx(all.fields.s_zz[b]).epsilon(1e-13));
+}
+
+TEST_CASE("analyse: an ensemble run in two shards analyses bitwise like one run") {
+  const auto& one = tiny_flow_ensemble();
+  auto j = one.e.source;
+  const std::string dir = test::scratch("analysis_sharded");
+  const std::string exp = test::write_json(dir + "/tiny.json", j);
+  for (int shard = 1; shard <= 2; ++shard) {  // realisations 0, 2 then 1, into one folder
+    ensemble::EnsembleOptions o;
+    o.experiment = exp;
+    o.out = dir + "/out";
+    o.realisations = 3;
+    o.threads = 1;
+    o.shard = shard;
+    o.shards = 2;
+    o.progress = nullptr;
+    o.progress_mode = 0;
+    o.checkpoint_wall = 0;
+    REQUIRE(ensemble::run_ensemble(o).ok());
+  }
+  std::vector<std::string> states;
+  for (int k = 0; k < 3; ++k)
+    states.push_back(ensemble::realisation_dir(dir + "/out", k) + "/state.h5");
+  AnalysisOptions opt;
+  const AnalysisResult sharded = analyse_states(one.e, states, opt);
+  const AnalysisResult all = analyse_states(one.e, one.states, opt);
+  check_same_sums(sharded.fields, sharded.drift, sharded.tractions, sharded.flow, all);
+}
+
+TEST_CASE("flow: the displacement over a short interval is the speed times the interval") {
+  const auto& ens = tiny_flow_ensemble();
+  const AnalysisResult r = analyse_states(ens.e, ens.states, AnalysisOptions{});
+  REQUIRE(r.flow.snapshots.size() == 4);
+  const FlowFields& f = r.flow.snapshots[0];  // t = 2, paired with t = 2.02
+  CHECK(f.states == 3);
+  CHECK(f.paired == 3);
+  CHECK(f.interval / f.paired == doctest::Approx(kShort).epsilon(1e-9));
+  CHECK(f.time / f.states == doctest::Approx(kFreeFall).epsilon(1e-9));
+  CHECK(r.flow.requested_time(1) == kFreeFall + kShort);
+  double disp = 0, speed = 0, paired = 0, grains = 0, vz = 0, mass = 0;
+  for (std::size_t b = 0; b < f.grid.size(); ++b) {
+    disp += f.displacement[b];
+    speed += f.speed[b];
+    paired += f.displaced[b];
+    grains += f.particles[b];
+    vz += f.mom_z[b];
+    mass += f.mass[b];
+  }
+  REQUIRE(grains > 0);
+  // nothing is deleted or inserted in between while the first fill is still falling
+  CHECK(paired == grains);
+  // free fall: |x(t + dt) - x(t)| = |v| dt (1 + O(g dt / 2|v|)), |v| ~ 2 at t = 2: 0.5 %;
+  // 2 % leaves room for a rare collision in the air
+  CHECK(disp == doctest::Approx(speed * kShort).epsilon(0.02));
+  // the mean velocity is that of the free fall from rest at t = 0 (gravity 1): -t, to 2 %
+  CHECK(vz / mass == doctest::Approx(-kFreeFall).epsilon(0.02));
+  // falling grains touch nothing below them: no force lines yet
+  double lines = 0;
+  for (double n : f.line_n) lines += n;
+  CHECK(lines == 0);
+  // while the grains settle (t = 12) they rest on each other: force lines point down
+  const FlowFields& late = r.flow.snapshots[2];
+  double lz = 0, ln = 0;
+  for (std::size_t b = 0; b < late.grid.size(); ++b) {
+    lz += late.line_z[b];
+    ln += late.line_n[b];
+  }
+  REQUIRE(ln > 0);
+  CHECK(lz / ln < -0.5);  // mean vertical component of the unit vectors f_a / |f_a|
+}
+
+TEST_CASE("release times: later grains lie higher, and analyse writes flow, surface and cubic") {
+  const auto& ens = tiny_flow_ensemble();
+  AnalysisOptions opt;
+  const AnalysisResult r = analyse_states(ens.e, ens.states, opt);
+  // raining in fills, each fill lands on the previous ones: the mean release time of the
+  // upper half of the packing exceeds the lower half's
+  const auto& g = r.grid;
+  double lo = 0, nlo = 0, hi = 0, nhi = 0;
+  for (int k = 0; k < g.nz; ++k)
+    for (int i = 0; i < g.nc; ++i) {
+      const auto b = static_cast<std::size_t>(k * g.nc + i);
+      (g.centre_z(k) - g.z0 < 0.5 * r.height ? lo : hi) += r.fields.release[b];
+      (g.centre_z(k) - g.z0 < 0.5 * r.height ? nlo : nhi) += r.fields.released[b];
+    }
+  REQUIRE(nlo > 0);
+  REQUIRE(nhi > 0);
+  CHECK(hi / nhi > lo / nlo);
+  const double T = r.fields.deposition_end / r.fields.states;
+  CHECK(hi / nhi <= T);
+  // written: /flow per snapshot with its time, the free surface, the cubic fit (a pile)
+  const std::string out = test::scratch("analysis_flow_out") + "/analysis.h5";
+  write_analysis(out, r, opt);
+  ensemble::h5::File file = ensemble::h5::File::open(out);
+  const auto flow = file.root().group("flow");
+  CHECK(flow.integer_attribute("snapshots") == 4);
+  const auto s0 = flow.group("0000");
+  CHECK(s0.number_attribute("time") == doctest::Approx(kFreeFall).epsilon(1e-9));
+  CHECK(s0.read<double>("velocity_c", g.nc).size() == g.size());
+  CHECK(s0.has("displacement"));
+  CHECK(!flow.group("0003").has("displacement"));  // the last one has no next snapshot
+  CHECK(file.root().group("surface").read<double>("height").size() > 0);
+  CHECK(file.root().group("drift/fits/cubic").read<double>("params").size() == 3);
+  // the silo ensemble has no snapshots: no /flow
+  const std::string out2 = test::scratch("analysis_noflow_out") + "/analysis.h5";
+  write_analysis(out2, analyse_states(tiny_ensemble().e, tiny_ensemble().states, opt), opt);
+  CHECK(!ensemble::h5::File::open(out2).root().has("flow"));
 }
 
 TEST_CASE("analyse writes the closure's comparison layout and refuses a non-static state") {

@@ -239,3 +239,80 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
   CHECK(fe.params[2] == doctest::Approx(0.148).epsilon(1e-5));
   CHECK(fe.rms < 1e-8);
 }
+
+namespace {
+// Bins of a rained 2-D/3-D pile in r-z: a cone of radius R0 at the base and height H0, so
+// R_z = R0 (1 - z / H0); every bin centre inside it carries a step count.
+struct PileBins {
+  DriftPoints pts;
+  static double radius_at(double z) { return 30.0 * (1 - z / 12.0); }
+  PileBins() {
+    std::mt19937_64 rng(7);
+    std::uniform_int_distribution<int> steps(20, 400);
+    for (double z = 1; z < 12; z += 2)
+      for (double r = 1; r < radius_at(z); r += 2) {
+        pts.c.push_back(r);
+        pts.z.push_back(z);
+        pts.weight.push_back(steps(rng));
+      }
+  }
+};
+double eq_2_7b(double s) {
+  return 0.32 * s + 0.3 * s * s - 0.44 * s * s * s;
+}
+}  // namespace
+
+TEST_CASE("cubic drift fit (eq. 2.7b) recovers exact coefficients to round-off") {
+  PileBins b;
+  for (std::size_t q = 0; q < b.pts.c.size(); ++q)
+    b.pts.u.push_back(eq_2_7b(b.pts.c[q] / PileBins::radius_at(b.pts.z[q])));
+  const auto fit = fit_drift("cubic", b.pts, PileBins::radius_at);
+  REQUIRE(fit.params.size() == 3);
+  CHECK(fit.points == static_cast<int>(b.pts.c.size()));
+  // a QR of a ~50 x 3 matrix with s in (0, 1): condition number ~1e2, so errors ~1e-14
+  CHECK(std::fabs(fit.params[0] - 0.32) < 1e-12);
+  CHECK(std::fabs(fit.params[1] - 0.30) < 1e-12);
+  CHECK(std::fabs(fit.params[2] + 0.44) < 1e-12);
+  CHECK(fit.rms < 1e-14);
+  // R_z matters: the same data with a constant R (the base radius) do not fit the cubic
+  const auto flat = fit_drift("cubic", b.pts, [](double) { return 30.0; });
+  CHECK(flat.rms > 1e-3);
+}
+
+TEST_CASE("cubic drift fit with noise: coefficients within their standard errors") {
+  // bin means of w steps carry noise sigma / sqrt(w): the step-weighted fit is the best
+  // linear unbiased one, with covariance sigma^2 (G^T W G)^-1, computed here independently
+  PileBins b;
+  const double sigma = 0.2;  // per step
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double M[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wsum = 0;
+  for (std::size_t q = 0; q < b.pts.c.size(); ++q) {
+    const double s = b.pts.c[q] / PileBins::radius_at(b.pts.z[q]), w = b.pts.weight[q];
+    b.pts.u.push_back(eq_2_7b(s) + sigma / std::sqrt(w) * noise(rng));
+    const double g[3] = {s, s * s, s * s * s};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) M[i][j] += w * g[i] * g[j];
+    wsum += w;
+  }
+  const double det = M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+                     M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+                     M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]);
+  const double inv_diag[3] = {(M[1][1] * M[2][2] - M[1][2] * M[2][1]) / det,
+                              (M[0][0] * M[2][2] - M[0][2] * M[2][0]) / det,
+                              (M[0][0] * M[1][1] - M[0][1] * M[1][0]) / det};
+  const auto fit = fit_drift("cubic", b.pts, PileBins::radius_at);
+  const double exact[3] = {0.32, 0.30, -0.44};
+  for (int k = 0; k < 3; ++k) {
+    const double se = sigma * std::sqrt(inv_diag[k]);
+    MESSAGE("coefficient " << k << ": " << fit.params[k] << " (exact " << exact[k] << ", s.e. "
+                           << se << ")");
+    // 4 standard errors: a fixed seed, and a false alarm at 6e-5 per coefficient otherwise
+    CHECK(std::fabs(fit.params[k] - exact[k]) < 4 * se);
+  }
+  // weighted mean square residual: (n - 3) sigma^2 / sum w in expectation, relative spread
+  // sqrt(2 / (n - 3)) ~ 0.2 with ~50 bins: within a factor 2
+  const double expected = std::sqrt((fit.points - 3) * sigma * sigma / wsum);
+  CHECK(fit.rms > expected / 2);
+  CHECK(fit.rms < expected * 2);
+}
