@@ -31,9 +31,7 @@ void add_force_lines(const ContactNetwork& n, const Incidence& inc, const BinGri
 }
 
 Fields::Fields(const BinGrid& g) : grid(g) {
-  for (auto* v : {&line_c, &line_z, &line_n, &rw_c, &rw_z, &rw_n, &s_cc, &s_cz, &s_zz, &fab_cc,
-                  &fab_cz, &fab_zz, &contacts, &particles, &particle_contacts, &release, &released})
-    v->assign(g.size(), 0.0);
+  for (auto* v : sums(*this)) v->assign(g.size(), 0.0);
 }
 
 void Fields::add(const ContactNetwork& n, const SweepResult& sweep, const WalkGraph& g,
@@ -109,26 +107,9 @@ void Fields::add(const ContactNetwork& n, const SweepResult& sweep, const WalkGr
 }
 
 void Fields::merge(const Fields& o) {
-  auto add = [](std::vector<double>& a, const std::vector<double>& b) {
-    for (std::size_t q = 0; q < a.size(); ++q) a[q] += b[q];
-  };
-  add(line_c, o.line_c);
-  add(line_z, o.line_z);
-  add(line_n, o.line_n);
-  add(rw_c, o.rw_c);
-  add(rw_z, o.rw_z);
-  add(rw_n, o.rw_n);
-  add(s_cc, o.s_cc);
-  add(s_cz, o.s_cz);
-  add(s_zz, o.s_zz);
-  add(fab_cc, o.fab_cc);
-  add(fab_cz, o.fab_cz);
-  add(fab_zz, o.fab_zz);
-  add(contacts, o.contacts);
-  add(particles, o.particles);
-  add(particle_contacts, o.particle_contacts);
-  add(release, o.release);
-  add(released, o.released);
+  const auto mine = sums(*this);
+  const auto theirs = sums(o);
+  for (std::size_t k = 0; k < mine.size(); ++k) add_sums(*mine[k], *theirs[k]);
   deposition_end += o.deposition_end;
   states += o.states;
 }

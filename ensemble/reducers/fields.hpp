@@ -8,6 +8,7 @@
 // region: the deposition-time colouring of paper figs. 7d-f, 8d-f). Toroidal bins rotate every
 // vector into the local (e_r, e_z) frame before averaging. Lateral component "c" is x - axis_x
 // (Cartesian) or r.
+#include <array>
 #include <vector>
 
 #include "ensemble/reducers/bins.hpp"
@@ -28,6 +29,15 @@ struct Fields {
   double deposition_end = 0;  // sum over states of the last release time (T of paper fig. 7)
   int states = 0;
 
+  // Every per-bin sum, listed once (allocation and merging iterate it).
+  template <class Self>
+  static auto sums(Self& s) {
+    return std::array{&s.line_c,  &s.line_z,  &s.line_n,   &s.rw_c,      &s.rw_z,
+                      &s.rw_n,    &s.s_cc,    &s.s_cz,     &s.s_zz,      &s.fab_cc,
+                      &s.fab_cz,  &s.fab_zz,  &s.contacts, &s.particles, &s.particle_contacts,
+                      &s.release, &s.released};
+  }
+
   explicit Fields(const BinGrid& g);
   void add(const ContactNetwork& n, const SweepResult& sweep, const WalkGraph& g,
            const NetworkOptions& opt);
@@ -36,6 +46,11 @@ struct Fields {
   // Mean direction per bin (sum / count; NaN where empty) for a field's sums.
   static std::vector<double> mean(const std::vector<double>& sum, const std::vector<double>& count);
 };
+
+// a[q] += b[q]: merging per-bin sums (in the order of the calls, so merges are reproducible).
+inline void add_sums(std::vector<double>& a, const std::vector<double>& b) {
+  for (std::size_t q = 0; q < a.size(); ++q) a[q] += b[q];
+}
 
 // Adds the force-line unit vector f_a / |f_a| of every mobile grain (force_below, in its
 // bin's (c, z) frame) to per-bin sums c, z and their count: the static fields and the

@@ -12,9 +12,7 @@
 namespace forceline::ensemble::reducers {
 
 FlowFields::FlowFields(const BinGrid& g) : grid(g) {
-  for (auto* v : {&mass, &mom_c, &mom_z, &particles, &speed, &solid, &displacement, &displaced,
-                  &release, &released, &line_c, &line_z, &line_n})
-    v->assign(g.size(), 0.0);
+  for (auto* v : sums(*this)) v->assign(g.size(), 0.0);
 }
 
 void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) {
@@ -27,9 +25,12 @@ void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) 
     double ex, ey;
     grid.lateral_axis(n.x[i], n.y[i], ex, ey);
     const double m = n.mass[i], r = n.radius[i];
+    const double vc = n.vx[i] * ex + n.vy[i] * ey;
     mass[b] += m;
-    mom_c[b] += m * (n.vx[i] * ex + n.vy[i] * ey);
+    mom_c[b] += m * vc;
     mom_z[b] += m * n.vz[i];
+    mass_sq[b] += m * m;
+    mom_sq[b] += m * (vc * vc + n.vz[i] * n.vz[i]);
     particles[b] += 1;
     speed[b] += std::sqrt(n.vx[i] * n.vx[i] + n.vy[i] * n.vy[i] + n.vz[i] * n.vz[i]);
     solid[b] += n.planar ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;  // 2-D: disk area
@@ -43,22 +44,9 @@ void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) 
 }
 
 void FlowFields::merge(const FlowFields& o) {
-  auto add = [](std::vector<double>& a, const std::vector<double>& b) {
-    for (std::size_t q = 0; q < a.size(); ++q) a[q] += b[q];
-  };
-  add(mass, o.mass);
-  add(mom_c, o.mom_c);
-  add(mom_z, o.mom_z);
-  add(particles, o.particles);
-  add(speed, o.speed);
-  add(solid, o.solid);
-  add(displacement, o.displacement);
-  add(displaced, o.displaced);
-  add(release, o.release);
-  add(released, o.released);
-  add(line_c, o.line_c);
-  add(line_z, o.line_z);
-  add(line_n, o.line_n);
+  const auto mine = sums(*this);
+  const auto theirs = sums(o);
+  for (std::size_t k = 0; k < mine.size(); ++k) add_sums(*mine[k], *theirs[k]);
   states += o.states;
   time += o.time;
   paired += o.paired;
@@ -72,6 +60,17 @@ std::vector<double> FlowFields::solid_fraction() const {
     f[b] =
         solid[b] / (states * grid.volume(static_cast<int>(b % static_cast<std::size_t>(grid.nc))));
   return f;
+}
+
+std::vector<double> FlowFields::velocity_stderr() const {
+  std::vector<double> se(mass.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t b = 0; b < se.size(); ++b) {
+    if (particles[b] < 2) continue;
+    const double vc = mom_c[b] / mass[b], vz = mom_z[b] / mass[b];
+    const double var = std::max(0.0, mom_sq[b] / mass[b] - vc * vc - vz * vz);
+    se[b] = std::sqrt(var * mass_sq[b]) / mass[b];
+  }
+  return se;
 }
 
 GrainPositions grain_positions(const ContactNetwork& n, double t) {
@@ -237,7 +236,11 @@ FlowLines flow_lines(const FlowFields& f, double dense) {
   // otherwise hold a streamline circling until max_steps)
   const int max_steps = static_cast<int>(2 * (g.nz * g.dz + g.nc * g.dc) / 0.25);
   FlowLines l;
-  l.streamlines = streamlines(g, masked(f.velocity_c()), masked(f.velocity_z()), max_steps);
+  auto vc = masked(f.velocity_c()), vz = masked(f.velocity_z());
+  const auto se = f.velocity_stderr();
+  for (std::size_t b = 0; b < vc.size(); ++b)
+    if (!(std::hypot(vc[b], vz[b]) > 2 * se[b])) vc[b] = vz[b] = nan;
+  l.streamlines = streamlines(g, vc, vz, max_steps);
   std::vector<double> count = f.line_n;
   for (std::size_t b = 0; b < count.size(); ++b) count[b] *= mask[b];
   l.force_lines = trace_from_top(g, count, masked(Fields::mean(f.line_c, f.line_n)),
@@ -279,6 +282,7 @@ void write_flow(h5::Group& root, const Flow& flow, double dense, double depositi
     for (auto& x : grains) x /= f.states;
     g.write("velocity_c", f.velocity_c(), nc);
     g.write("velocity_z", f.velocity_z(), nc);
+    g.write("velocity_stderr", f.velocity_stderr(), nc);
     g.write("speed", Fields::mean(f.speed, f.particles), nc);
     if (f.paired > 0) g.write("displacement", Fields::mean(f.displacement, f.displaced), nc);
     g.write("solid_fraction", f.solid_fraction(), nc);

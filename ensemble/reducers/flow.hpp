@@ -7,6 +7,7 @@
 // time, and the force lines of the snapshot's contact network (the static reducer; a
 // snapshot is not static, so no weight balance is expected). Per-realisation sums are merged
 // in realisation order, so any sharding of an ensemble gives bitwise the same fields.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -22,7 +23,8 @@ namespace forceline::ensemble::reducers {
 // Per-bin sums of one snapshot index (over the realisations added so far).
 struct FlowFields {
   BinGrid grid;
-  std::vector<double> mass, mom_c, mom_z;       // velocity = momentum / mass
+  std::vector<double> mass, mom_c, mom_z;  // velocity = momentum / mass
+  std::vector<double> mass_sq, mom_sq;     // sum m^2, sum m (v_c^2 + v_z^2): its standard error
   std::vector<double> particles, speed, solid;  // speed sum, grain volume sum
   std::vector<double> displacement, displaced;  // |x(next) - x(this)| sums and grains paired
   std::vector<double> release, released;        // release times of grains that left the region
@@ -31,6 +33,14 @@ struct FlowFields {
   double time = 0;                              // sum of the snapshots' times
   int paired = 0;                               // of them, with a next snapshot
   double interval = 0;                          // sum of t(next) - t(this) over those
+
+  // Every per-bin sum, listed once (allocation and merging iterate it).
+  template <class Self>
+  static auto sums(Self& s) {
+    return std::array{&s.mass,      &s.mom_c,    &s.mom_z,  &s.mass_sq,      &s.mom_sq,
+                      &s.particles, &s.speed,    &s.solid,  &s.displacement, &s.displaced,
+                      &s.release,   &s.released, &s.line_c, &s.line_z,       &s.line_n};
+  }
 
   explicit FlowFields(const BinGrid& g);
   // One snapshot's network (particles with velocities and release times, contacts).
@@ -41,6 +51,9 @@ struct FlowFields {
   std::vector<double> velocity_c() const { return Fields::mean(mom_c, mass); }
   std::vector<double> velocity_z() const { return Fields::mean(mom_z, mass); }
   std::vector<double> solid_fraction() const;  // grain volume / (states x bin volume)
+  // Standard error of the mean velocity vector (c, z), taking the grains as independent:
+  // sqrt(weighted variance x sum m^2) / sum m; NaN where fewer than 2 grains.
+  std::vector<double> velocity_stderr() const;
 };
 
 // Positions of one snapshot's mobile grains by id, for the displacement to the next one.
@@ -84,7 +97,9 @@ std::vector<Line> streamlines(const BinGrid& g, const std::vector<double>& vc,
                               const std::vector<double>& vz, int max_steps);
 
 // Streamlines of the mean velocity and force lines (seeded at the top of each column) of
-// one snapshot index, in its dense part (solid fraction >= `dense`).
+// one snapshot index, in its dense part (solid fraction >= `dense`); streamlines only where
+// the mean velocity is resolved, abs(v) > 2 standard errors (in a packing at rest the mean
+// of the grains' jitter has no direction worth drawing).
 struct FlowLines {
   std::vector<Line> streamlines, force_lines;
 };

@@ -19,20 +19,24 @@ struct Ensemble {
   std::vector<std::string> states;
 };
 
-Ensemble run_tiny(const std::string& name, const nlohmann::json& experiment) {
-  Ensemble r;
-  const std::string dir = test::scratch(name);
-  const std::string exp = test::write_json(dir + "/tiny.json", experiment);
+// Three realisations of `exp` into `out`, quietly, without wall-clock checkpoints.
+ensemble::EnsembleOptions three_realisations(const std::string& exp, const std::string& out) {
   ensemble::EnsembleOptions o;
   o.experiment = exp;
-  o.out = dir + "/out";
+  o.out = out;
   o.realisations = 3;
   o.threads = 2;
   o.progress = nullptr;
   o.progress_mode = 0;
   o.checkpoint_wall = 0;
-  const auto rep = ensemble::run_ensemble(o);
-  REQUIRE(rep.ok());
+  return o;
+}
+
+Ensemble run_tiny(const std::string& name, const nlohmann::json& experiment) {
+  Ensemble r;
+  const std::string dir = test::scratch(name);
+  const auto o = three_realisations(test::write_json(dir + "/tiny.json", experiment), dir + "/out");
+  REQUIRE(ensemble::run_ensemble(o).ok());
   r.e = ensemble::read_experiment(o.out + "/experiment.json");
   for (int k = 0; k < 3; ++k) r.states.push_back(ensemble::realisation_dir(o.out, k) + "/state.h5");
   return r;
@@ -173,16 +177,10 @@ TEST_CASE("analyse: an ensemble run in two shards analyses bitwise like one run"
   const std::string dir = test::scratch("analysis_sharded");
   const std::string exp = test::write_json(dir + "/tiny.json", j);
   for (int shard = 1; shard <= 2; ++shard) {  // realisations 0, 2 then 1, into one folder
-    ensemble::EnsembleOptions o;
-    o.experiment = exp;
-    o.out = dir + "/out";
-    o.realisations = 3;
+    auto o = three_realisations(exp, dir + "/out");
     o.threads = 1;
     o.shard = shard;
     o.shards = 2;
-    o.progress = nullptr;
-    o.progress_mode = 0;
-    o.checkpoint_wall = 0;
     REQUIRE(ensemble::run_ensemble(o).ok());
   }
   std::vector<std::string> states;
