@@ -85,13 +85,39 @@ def draw_force_lines(ax, f, s, T, cbar=True):
     return m
 
 
+def window(f, s):
+    """Heights shown: the packing's top (its highest bin with solid fraction >= F) plus
+    0.6 W above it, and at most 3 W below it (W the grid's width), so that a tall silo
+    shows its growing free-surface region as paper fig. 8 does."""
+    c, z = grid_edges(f)
+    width = c[-1] - c[0]
+    dense = s["solid_fraction"][()] >= f["flow"].attrs["dense_fraction"]
+    # the packing: dense bins connected to the bottom row (not a dense clump of falling grains)
+    packed = np.zeros_like(dense)
+    todo = [(0, i) for i in np.nonzero(dense[0])[0]]
+    while todo:
+        k, i = todo.pop()
+        if packed[k, i]:
+            continue
+        packed[k, i] = True
+        for kk, ii in ((k + 1, i), (k - 1, i), (k, i + 1), (k, i - 1)):
+            if 0 <= kk < dense.shape[0] and 0 <= ii < dense.shape[1] and dense[kk, ii]:
+                todo.append((kk, ii))
+    rows = np.nonzero(packed.any(axis=1))[0]
+    if rows.size == 0:  # no packing yet
+        return z[0], z[-1]
+    top = z[rows[-1] + 1]
+    return max(z[0], top - 3 * width), min(z[-1], top + 0.6 * width)
+
+
 def label(ax, f, s, what):
     lat = "r / $d_p$" if bool(f.attrs["axisymmetric"]) else "x / $d_p$"
     ax.set_xlabel(lat)
     ax.set_ylabel("height above the base / $d_p$")
-    ax.set_title("%s, t = %.1f $(d_p/g)^{1/2}$ (%d realisations)" %
+    ax.set_title("%s\nt = %.1f $(d_p/g)^{1/2}$, %d realisations" %
                  (what, s.attrs["time"], int(s.attrs["states"])), fontsize=9)
     ax.set_aspect("equal")
+    ax.set_ylim(*window(f, s))
     ax.set_facecolor("0.85")  # bins without grains
 
 
@@ -108,7 +134,8 @@ def main():
     T = float(fl.attrs["deposition_end"])
     names = sorted(fl, key=int)
     c, z = grid_edges(f)
-    size = (6.5, 6.5 * (z[-1] - z[0]) / (c[-1] - c[0]) + 1.2)
+    tall = max(np.subtract(*window(f, fl[n])[::-1]) for n in names) / (c[-1] - c[0])
+    size = (6.5, 5 * tall + 1.5) if tall < 1 else (3 + 6 / tall, 7.5)  # panel 5 wide or 6 tall
     made = []
     for name in names[::every]:
         s = fl[name]
@@ -126,11 +153,12 @@ def main():
             plt.close(fig)
     # summary (fig. 7 layout): three times with every realisation and a next snapshot,
     # streamlines above (one colour scale), force lines below
-    full = [n for n in names if int(fl[n].attrs["states"]) == max(int(fl[m].attrs["states"]) for m in names)
-            and "displacement" in fl[n]] or names
+    most = max(int(fl[n].attrs["states"]) for n in names)
+    full = [n for n in names if int(fl[n].attrs["states"]) == most and "displacement" in fl[n]
+            and len(fl[n]["force_lines"]) > 0] or names  # a packing has formed
     pick = [full[len(full) // 6], full[len(full) // 2], full[-1]] if len(full) >= 3 else full
     norm = log_norm([flow_field(fl[n])[0] for n in pick])
-    fig, axs = plt.subplots(2, len(pick), figsize=(4.2 * len(pick), 2 * size[1] * 4.2 / size[0] + 0.5),
+    fig, axs = plt.subplots(2, len(pick), figsize=(size[0] * 0.75 * len(pick), 2 * size[1] * 0.8),
                             squeeze=False)
     for j, name in enumerate(pick):
         s = fl[name]

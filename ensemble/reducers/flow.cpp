@@ -17,6 +17,8 @@ FlowFields::FlowFields(const BinGrid& g) : grid(g) {
 
 void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) {
   add_force_lines(n, incidence(n), grid, line_force, line_c, line_z, line_n);
+  std::vector<double> m_here(grid.size(), 0.0), pc_here(grid.size(), 0.0),
+      pz_here(grid.size(), 0.0);
   for (std::size_t i = 0; i < n.particles(); ++i) {
     if (n.frozen[i]) continue;
     const long bin = grid.index(grid.lateral(n.x[i], n.y[i]), n.z[i]);
@@ -31,6 +33,9 @@ void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) 
     mom_z[b] += m * n.vz[i];
     mass_sq[b] += m * m;
     mom_sq[b] += m * (vc * vc + n.vz[i] * n.vz[i]);
+    m_here[b] += m;
+    pc_here[b] += m * vc;
+    pz_here[b] += m * n.vz[i];
     particles[b] += 1;
     speed[b] += std::sqrt(n.vx[i] * n.vx[i] + n.vy[i] * n.vy[i] + n.vz[i] * n.vz[i]);
     solid[b] += n.planar ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;  // 2-D: disk area
@@ -38,6 +43,14 @@ void FlowFields::add(const ContactNetwork& n, ForceChoice line_force, double t) 
       release[b] += n.release_time[i];
       released[b] += 1;
     }
+  }
+  for (std::size_t b = 0; b < m_here.size(); ++b) {  // this realisation's bin means
+    if (!(m_here[b] > 0)) continue;
+    const double vc = pc_here[b] / m_here[b], vz = pz_here[b] / m_here[b];
+    real_c[b] += vc;
+    real_z[b] += vz;
+    real_sq[b] += vc * vc + vz * vz;
+    reals[b] += 1;
   }
   ++states;
   time += t;
@@ -65,6 +78,11 @@ std::vector<double> FlowFields::solid_fraction() const {
 std::vector<double> FlowFields::velocity_stderr() const {
   std::vector<double> se(mass.size(), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t b = 0; b < se.size(); ++b) {
+    if (reals[b] >= 2) {  // sample variance of the realisations' means, over their count
+      const double k = reals[b], mc = real_c[b] / k, mz = real_z[b] / k;
+      se[b] = std::sqrt(std::max(0.0, real_sq[b] / k - mc * mc - mz * mz) * k / (k - 1) / k);
+      continue;
+    }
     if (particles[b] < 2) continue;
     const double vc = mom_c[b] / mass[b], vz = mom_z[b] / mass[b];
     const double var = std::max(0.0, mom_sq[b] / mass[b] - vc * vc - vz * vz);

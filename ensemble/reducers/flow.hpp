@@ -23,27 +23,29 @@ namespace forceline::ensemble::reducers {
 // Per-bin sums of one snapshot index (over the realisations added so far).
 struct FlowFields {
   BinGrid grid;
-  std::vector<double> mass, mom_c, mom_z;  // velocity = momentum / mass
-  std::vector<double> mass_sq, mom_sq;     // sum m^2, sum m (v_c^2 + v_z^2): its standard error
-  std::vector<double> particles, speed, solid;  // speed sum, grain volume sum
-  std::vector<double> displacement, displaced;  // |x(next) - x(this)| sums and grains paired
-  std::vector<double> release, released;        // release times of grains that left the region
-  std::vector<double> line_c, line_z, line_n;   // force lines, as Fields
-  int states = 0;                               // realisations with this snapshot
-  double time = 0;                              // sum of the snapshots' times
-  int paired = 0;                               // of them, with a next snapshot
-  double interval = 0;                          // sum of t(next) - t(this) over those
+  std::vector<double> mass, mom_c, mom_z;              // velocity = momentum / mass
+  std::vector<double> mass_sq, mom_sq;                 // sum m^2, sum m (v_c^2 + v_z^2) over grains
+  std::vector<double> real_c, real_z, real_sq, reals;  // realisations' bin means, |.|^2, count
+  std::vector<double> particles, speed, solid;         // speed sum, grain volume sum
+  std::vector<double> displacement, displaced;         // |x(next) - x(this)| sums and grains paired
+  std::vector<double> release, released;       // release times of grains that left the region
+  std::vector<double> line_c, line_z, line_n;  // force lines, as Fields
+  int states = 0;                              // realisations with this snapshot
+  double time = 0;                             // sum of the snapshots' times
+  int paired = 0;                              // of them, with a next snapshot
+  double interval = 0;                         // sum of t(next) - t(this) over those
 
   // Every per-bin sum, listed once (allocation and merging iterate it).
   template <class Self>
   static auto sums(Self& s) {
-    return std::array{&s.mass,      &s.mom_c,    &s.mom_z,  &s.mass_sq,      &s.mom_sq,
-                      &s.particles, &s.speed,    &s.solid,  &s.displacement, &s.displaced,
-                      &s.release,   &s.released, &s.line_c, &s.line_z,       &s.line_n};
+    return std::array{&s.mass,     &s.mom_c,  &s.mom_z,        &s.mass_sq,   &s.mom_sq,
+                      &s.real_c,   &s.real_z, &s.real_sq,      &s.reals,     &s.particles,
+                      &s.speed,    &s.solid,  &s.displacement, &s.displaced, &s.release,
+                      &s.released, &s.line_c, &s.line_z,       &s.line_n};
   }
 
   explicit FlowFields(const BinGrid& g);
-  // One snapshot's network (particles with velocities and release times, contacts).
+  // One realisation's snapshot (particles with velocities and release times, contacts).
   void add(const ContactNetwork& n, ForceChoice line_force, double t);
   void merge(const FlowFields& o);
 
@@ -51,8 +53,10 @@ struct FlowFields {
   std::vector<double> velocity_c() const { return Fields::mean(mom_c, mass); }
   std::vector<double> velocity_z() const { return Fields::mean(mom_z, mass); }
   std::vector<double> solid_fraction() const;  // grain volume / (states x bin volume)
-  // Standard error of the mean velocity vector (c, z), taking the grains as independent:
-  // sqrt(weighted variance x sum m^2) / sum m; NaN where fewer than 2 grains.
+  // Standard error of the mean velocity vector (c, z): from the spread of the realisations'
+  // own bin means where at least 2 realisations have grains there (they are independent;
+  // grains of one bin move together), else from the grains' spread taken as independent
+  // (sqrt(weighted variance x sum m^2) / sum m); NaN with fewer than 2 grains.
   std::vector<double> velocity_stderr() const;
 };
 
