@@ -94,3 +94,64 @@ TEST_CASE("on a bed between frictionless walls force lines are vertical and the 
   MESSAGE("drift u = " << u << " +- " << se);
   CHECK(std::fabs(u) < 3 * se);
 }
+
+TEST_CASE(
+    "3-D Cartesian bins span the period: coarse-grained stress agrees with the base traction") {
+  // a layer of grains (radius r) resting on a floor in a box periodic along y (length L):
+  // over the bottom bin (height dz) the coarse-grained sigma_zz integrates to the base
+  // traction times r (the branch from the contact point to the centre): s_zz dz = t_zz r
+  const double L = 4, r = 0.5;
+  ContactNetwork n;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 4; ++j) {
+      const auto a = static_cast<std::int32_t>(n.x.size());
+      n.id.push_back(a + 1);
+      n.x.push_back(0.5 + i);
+      n.y.push_back(0.5 + j);
+      n.z.push_back(r);
+      n.radius.push_back(r);
+      n.mass.push_back(1);
+      n.fz.push_back(0);
+      n.frozen.push_back(0);
+      const double f = 1 + 0.1 * i;  // any load; the identity holds bin by bin
+      n.a.push_back(a);
+      n.b.push_back(-1);
+      n.wall.push_back(0);
+      n.nx.push_back(0);
+      n.ny.push_back(0);
+      n.nz.push_back(1);
+      n.fnx.push_back(0);
+      n.fny.push_back(0);
+      n.fnz.push_back(f);
+      n.ftx.push_back(0);
+      n.fty.push_back(0);
+      n.ftz.push_back(0);
+    }
+  n.wall_names = {"floor"};
+  BinGrid g;
+  g.c0 = 0;
+  g.dc = 2;
+  g.nc = 5;
+  g.dz = 2;
+  g.nz = 3;
+  g.thickness = L;
+  NetworkOptions opt;
+  const WalkGraph wg = build_walk_graph(n, opt);
+  const SweepResult sw = exact_sweep(n, wg);
+  Fields fl(g);
+  fl.add(n, sw, wg, opt);
+  Tractions t;
+  t.base_grid = g;
+  t.base_grid.nz = 1;
+  t.base_grid.z0 = -1e9;
+  t.base_grid.dz = 2e9;
+  t.period = L;
+  t.resize();
+  t.add(n, sw);
+  for (int i = 0; i < g.nc; ++i) {
+    CAPTURE(i);
+    const double traction = t.base_zz[static_cast<std::size_t>(i)] / t.base_area(i, false);
+    CHECK(fl.s_zz[static_cast<std::size_t>(i)] * g.dz ==
+          doctest::Approx(traction * r).epsilon(1e-14));
+  }
+}
