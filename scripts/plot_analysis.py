@@ -28,17 +28,17 @@ def main():
         ze = g["dz"] * np.arange(int(g["nz"]) + 1)
         T = float(f["fields"].attrs["deposition_end"]) or 1.0
         m = ax.pcolormesh(ce, ze, np.ma.masked_invalid(f["fields/release_time"][()] / T),
-                          cmap="viridis", vmin=0, vmax=1, alpha=0.5, shading="flat")
+                          cmap="viridis", vmin=0, vmax=1, alpha=0.35, shading="flat")
         fig.colorbar(m, ax=ax, label=r"deposition time $\lambda = t/T$", shrink=0.7)
     for k in f["lines/force"]:
         xy = f["lines/force"][k][()]
-        ax.plot(xy[:, 0], xy[:, 1], color="0.3", lw=1)
+        ax.plot(xy[:, 0], xy[:, 1], color="black", lw=1)
     for k in f["lines/random_walk"]:
         xy = f["lines/random_walk"][k][()]
-        ax.plot(xy[:, 0], xy[:, 1], "--", color="tab:blue", lw=1)
+        ax.plot(xy[:, 0], xy[:, 1], "--", color="tab:red", lw=1)
     ax.set_xlabel(lat)
     ax.set_ylabel("height above the base / d_p")
-    ax.set_title("force lines (grey) and random-walk lines (blue dashed)", fontsize=9)
+    ax.set_title("force lines (black) and random-walk lines (red dashed)", fontsize=9)
     ax.set_aspect("equal")
     fig.tight_layout()
     made.append(os.path.join(out, "force_lines.png"))
