@@ -114,6 +114,11 @@ def label(ax, f, s, what):
     lat = "r / $d_p$" if bool(f.attrs["axisymmetric"]) else "x / $d_p$"
     ax.set_xlabel(lat)
     ax.set_ylabel("height above the base / $d_p$")
+    if what == "streamlines":  # the scale of the mean flow in the packing
+        dense = s["solid_fraction"][()] >= f["flow"].attrs["dense_fraction"]
+        v = np.hypot(s["velocity_c"][()], s["velocity_z"][()])[dense]
+        if v.size:
+            what += ", median |v| in the packing %.2g $(g d_p)^{1/2}$" % np.nanmedian(v)
     ax.set_title("%s\nt = %.1f $(d_p/g)^{1/2}$, %d realisations" %
                  (what, s.attrs["time"], int(s.attrs["states"])), fontsize=9)
     ax.set_aspect("equal")
@@ -137,15 +142,16 @@ def main():
     tall = max(np.subtract(*window(f, fl[n])[::-1]) for n in names) / (c[-1] - c[0])
     size = (6.5, 5 * tall + 1.5) if tall < 1 else (3 + 6 / tall, 7.5)  # panel 5 wide or 6 tall
     made = []
+    # one colour scale for every snapshot's displacement (frames of a movie compare)
+    movie_norm = log_norm([fl[n]["displacement"][()] for n in names if "displacement" in fl[n]])
     for name in names[::every]:
         s = fl[name]
-        for kind, draw, what in (("flow", draw_flow, "streamlines"),
-                                 ("force_lines", None, "force lines")):
+        for kind, what in (("flow", "streamlines"), ("force_lines", "force lines")):
             fig, ax = plt.subplots(figsize=size)
-            if draw is None:
-                draw_force_lines(ax, f, s, T)
+            if kind == "flow":
+                draw_flow(ax, f, s, norm=movie_norm if "displacement" in s else None)
             else:
-                draw(ax, f, s)
+                draw_force_lines(ax, f, s, T)
             label(ax, f, s, what)
             fig.tight_layout()
             made.append(os.path.join(out, "%s_%s.png" % (kind, name)))
