@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <filesystem>
 
 #include "ensemble/hdf5_file.hpp"
 #include "ensemble/measures.hpp"
@@ -401,9 +400,9 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
           fg.set_attribute("points", static_cast<std::int64_t>(fit.points));
           std::vector<double> s, u, w;
           for (std::size_t q = 0; q < pts.c.size(); ++q) {
-            const double R = r.surface.radius_at(pts.z[q]);
-            if (!(R > 0)) continue;
-            s.push_back(pts.c[q] / R);
+            const double Rz = r.surface.radius_at(pts.z[q]);
+            if (!(Rz > 0)) continue;
+            s.push_back(pts.c[q] / Rz);
             u.push_back(pts.u[q]);
             w.push_back(pts.weight[q]);
           }
