@@ -159,7 +159,7 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 
 // The paper's form of the drift for each geometry (eqs. 2.7-2.9).
 std::string drift_form_for(const ensemble::Experiment& e) {
-  if (e.geometry == "pile") return "power";  // eq. 2.7a (funnel); rained: see summary
+  if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
   if (e.geometry == "cylindrical_silo") return "exponential";
   if (e.geometry == "silo") return smooth_side_walls(e) ? "linear" : "sinh";
   return "linear";
@@ -173,6 +173,11 @@ std::string drift_expression(const DriftFit& f) {
   if (f.form == "sinh") return num(p[0]) + "*sinh(" + num(p[1]) + "*x)";
   if (f.form == "power") return num(p[0]) + "*(x/R)^" + num(p[1]);
   if (f.form == "exponential") return num(p[0]) + "+" + num(p[1]) + "*exp(" + num(p[2]) + "*x)";
+  if (f.form == "cubic") {  // s = x / Rz, Rz the closure's lateral extent at the depth (0 at
+                            // the apex, where x = 0 too: the 1e-300 makes s = 0 there)
+    const std::string s = "(x/(Rz+1e-300))";
+    return num(p[0]) + "*" + s + "+" + num(p[1]) + "*" + s + "^2+" + num(p[2]) + "*" + s + "^3";
+  }
   throw std::runtime_error("no closure expression for the drift form '" + f.form + "'");
 }
 
@@ -411,10 +416,12 @@ int run_pipeline(const PipelineOptions& o) {
   const ensemble::Experiment e = ensemble::read_experiment(o.experiment);
   std::string form = o.drift_form.empty() ? drift_form_for(e) : o.drift_form;
   {
-    const std::vector<std::string> known = {"linear", "sinh", "power", "exponential"};
+    const std::vector<std::string> known = {"linear", "sinh", "power", "exponential", "cubic"};
     if (std::find(known.begin(), known.end(), form) == known.end())
-      throw std::invalid_argument("--drift-form: expected linear, sinh, power or exponential, got '" +
-                                  form + "'");
+      throw std::invalid_argument(
+          "--drift-form: expected linear, sinh, power, exponential or cubic, got '" + form + "'");
+    if (form == "cubic" && e.geometry != "pile")
+      throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
   }
   std::string scripts = o.scripts_dir;
   if (scripts.empty()) {
@@ -511,14 +518,36 @@ int run_pipeline(const PipelineOptions& o) {
   const DriftProfile prof = read_drift_profile(analysis, axisym);
   const double R = lateral_extent(e);
   std::vector<DriftFit> fits;
-  const std::vector<std::string> forms =
-      axisym ? std::vector<std::string>{"power", "exponential", "linear"}
-             : std::vector<std::string>{"linear", "sinh", "power"};
+  std::vector<std::string> forms = axisym ? std::vector<std::string>{"power", "exponential", "linear"}
+                                          : std::vector<std::string>{"linear", "sinh", "power"};
+  if (e.geometry == "pile") forms.push_back("cubic");
   std::vector<std::string> all_forms = forms;
   if (std::find(all_forms.begin(), all_forms.end(), form) == all_forms.end()) all_forms.push_back(form);
   DriftFit chosen;
   bool have_fit = false;
   for (const auto& f : all_forms) {
+    if (f == "cubic") {  // fitted by the analysis on every bin (s = r / R_z needs the height)
+      ensemble::h5::Lock lock;
+      const auto h = ensemble::h5::File::open(analysis);
+      const auto fg = h.root().group("drift");
+      if (!fg.has("fits/cubic")) {
+        std::fprintf(stderr, "pipeline: [fit] cubic: not in %s (too few bins with walks)\n",
+                     analysis.c_str());
+        continue;
+      }
+      const auto c = fg.group("fits/cubic");
+      DriftFit fit;
+      fit.form = "cubic";
+      fit.params = c.read<double>("params");
+      fit.rms = c.number_attribute("rms");
+      fit.points = static_cast<int>(c.integer_attribute("points"));
+      fits.push_back(fit);
+      if (f == form) {
+        chosen = fit;
+        have_fit = true;
+      }
+      continue;
+    }
     try {
       fits.push_back(ensemble::reducers::fit_drift(f, prof.c, prof.u, R));
       if (f == form) {
@@ -550,7 +579,8 @@ int run_pipeline(const PipelineOptions& o) {
     ensemble::write_text_atomically(
         (dir / "drift_fits.json").string(),
         json({{"chosen", form}, {"fits", fj}, {"profile", prof_j}, {"D_x", D}, {"D_y", D_y},
-              {"forms", "linear: a x; sinh: A sinh(b x); power: A (x/R)^b; exponential: A + B exp(b x)"}})
+              {"forms", "linear: a x; sinh: A sinh(b x); power: A (x/R)^b; exponential: A + B exp(b x); "
+                        "cubic: a s + b s^2 + c s^3, s = x / R_z (fitted on every bin)"}})
                 .dump(1) +
             "\n");
   }

@@ -48,6 +48,8 @@ def pile(name, dim, scale, method, seed=1):
          "axis": [0, 0]}
     if dim == 3:
         e["box"]["periodic"] = [False, False, False]
+    if dim == 2 and scale < 1:  # deposition flow and force-line evolution (figs. 7, 8)
+        e["snapshots"] = {"every": 20.0}
     return e
 
 

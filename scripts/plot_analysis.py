@@ -74,26 +74,31 @@ def main():
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel(lat)
     ax.set_ylabel("drift $u$ (averaged over the depth window)")
-    if cubic:  # paper fig. 12e: u against s = r / R_z, bins sized by their step counts
-        ax = axs[0, 1]
-        w = cubic["weight"][()]
-        ax.scatter(cubic["s"][()], cubic["u"][()], s=30 * w / w.max(), color="0.4", label="bins")
-        a, b, cc = cubic["params"][()]
-        ss = np.linspace(0, 1, 101)
-        ax.plot(ss, a * ss + b * ss**2 + cc * ss**3, color="tab:red",
-                label="fit %.2f s %+.2f s$^2$ %+.2f s$^3$ (eq. 2.7b)" % (a, b, cc))
-        ax.plot(ss, 0.32 * ss + 0.3 * ss**2 - 0.44 * ss**3, "--", color="k", lw=0.8,
-                label="paper, 3-D rained pile")
-        ax.axhline(0, color="k", lw=0.5)
-        ax.set_xlabel("$s = r / R_z$" if axisym else "$s = |x| / R_z$")
-        ax.set_ylabel("drift $u$")
-        ax.legend(fontsize=8)
+    if cubic:
+        draw_cubic(axs[0, 1], cubic, axisym)
     fig.tight_layout()
     made.append(os.path.join(out, "drift.png"))
     fig.savefig(made[-1], dpi=110)
     for m in made:
         print(m)
 
+
+
+def draw_cubic(ax, cubic, axisym):
+    """Paper fig. 12e: u against s = r / R_z, bins sized by their step counts, with the
+    cubic fit of eq. 2.7b (group /drift/fits/cubic of an analysis file)."""
+    w = cubic["weight"][()]
+    ax.scatter(cubic["s"][()], cubic["u"][()], s=30 * w / w.max(), color="0.4", label="bins")
+    a, b, cc = cubic["params"][()]
+    ss = np.linspace(0, 1, 101)
+    ax.plot(ss, a * ss + b * ss**2 + cc * ss**3, color="tab:red",
+            label="fit %.2f s %+.2f s$^2$ %+.2f s$^3$ (eq. 2.7b)" % (a, b, cc))
+    ax.plot(ss, 0.32 * ss + 0.3 * ss**2 - 0.44 * ss**3, "--", color="k", lw=0.8,
+            label="paper, 3-D rained pile")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("$s = r / R_z$" if axisym else "$s = |x| / R_z$")
+    ax.set_ylabel("drift $u$")
+    ax.legend(fontsize=8)
 
 if __name__ == "__main__":
     main()

@@ -28,6 +28,9 @@ from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_analysis import draw_cubic  # noqa: E402
+
 STRESS = r"$m_p g / d_p^2$"
 
 
@@ -101,8 +104,12 @@ def main():
     ax.legend(fontsize=8, loc="upper right")
     save(fig, "force_lines.png")
 
-    # fig. 3: drift and fits
-    fig, ax = plt.subplots(figsize=(6, 4))
+    # fig. 3: drift and fits (piles: also u against s = r / R_z with the cubic, fig. 12e)
+    cubic = a["drift/fits"].get("cubic") if "drift/fits" in a else None
+    fig, axs = plt.subplots(1, 2 if cubic else 1, figsize=(11 if cubic else 6, 4), squeeze=False)
+    ax = axs[0, 0]
+    if cubic:
+        draw_cubic(axs[0, 1], cubic, axisym)
     c = np.array(fits["profile"]["coordinate"], dtype=float)
     u = np.array(fits["profile"]["u"], dtype=float)
     ax.plot(c, u, "o", color="0.3", ms=4, label="random walks (depth-averaged)")
@@ -118,6 +125,9 @@ def main():
         elif form == "power":
             y = p[0] * (cc / R) ** p[1]
             lab = f"power: {p[0]:.3g} (x/{R:g})^{p[1]:.3g}"
+        elif form == "cubic":
+            # a function of s = r / R_z, not of r alone: drawn in its own panel
+            continue
         elif form == "exponential":
             y = p[0] + p[1] * np.exp(p[2] * cc)
             lab = f"exp: {p[0]:.3g} + {p[1]:.3g} exp({p[2]:.3g} x)"
