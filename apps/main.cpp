@@ -24,6 +24,8 @@ const Verb verbs[] = {
      "measure a packing from a LAMMPS dump (fraction, coordination, angle of repose)"},
     {"run", forceline::apps::verb_run,
      "run an ensemble of realisations with checkpoints, resumable after a kill"},
+    {"import-lammps", forceline::apps::verb_import_lammps,
+     "a LAMMPS packing (dump of atoms + dump local of contacts) as a forceline static state"},
     {"analyse", forceline::apps::verb_analyse,
      "force lines, random walks, tractions, drift and diffusivity of an ensemble's static states"},
     {"merge", forceline::apps::verb_merge,
@@ -40,7 +42,7 @@ void usage() {
   std::printf("forceline %s (%s): static granular stress, DEM and closure\n\n", FORCELINE_VERSION,
               FORCELINE_GIT_REV);
   std::printf("usage: forceline VERB [options]   (forceline VERB --help for each)\n\n");
-  for (const auto& v : verbs) std::printf("  %-10s %s\n", v.name, v.summary);
+  for (const auto& v : verbs) std::printf("  %-13s %s\n", v.name, v.summary);
 }
 
 }  // namespace

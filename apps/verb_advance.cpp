@@ -3,14 +3,17 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "apps/verbs.hpp"
 #include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
+#include "core/shear_history.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/json_reader.hpp"
+#include "ensemble/lammps_import.hpp"
 #include "ensemble/model_config.hpp"
 
 namespace forceline::apps {
@@ -19,13 +22,17 @@ namespace {
 
 const char* kHelp = R"(usage: forceline advance CONFIG.json [--steps N] [--in DUMP] [--out DUMP]
                          [--threads T] [--frozen-types T1,T2,...]
+                         [--contacts CONTACTS [--lammps-input IN]]
 
 Advances a state by N steps and writes the final LAMMPS dump (17 significant digits).
 CONFIG.json holds the model (contact, dt, skin, gravity, box, walls, threads; see
-docs/CONFIG.md), "steps", "initial" ({"dump": FILE, "frozen_types": [..]} or
-{"lattice": {"n": [nx,ny,nz], "spacing": s, "origin": [..], "diameter": [dmin,dmax],
-"jitter": j, "speed": v, "seed": k}}) and "output" ({"dump": FILE}).
-Command-line options override the file.
+docs/CONFIG.md), "steps", "initial" ({"dump": FILE, "frozen_types": [..], "contacts": FILE,
+"lammps_input": FILE} or {"lattice": {"n": [nx,ny,nz], "spacing": s, "origin": [..],
+"diameter": [dmin,dmax], "jitter": j, "speed": v, "seed": k}}) and "output" ({"dump": FILE}).
+With CONTACTS (the `dump local` of the same timestep, as forceline import-lammps reads it),
+the shear history of every contact is rebuilt from its tangential force, so friction carries
+on; without it the history starts at zero (said at run time). Command-line options override
+the file.
 )";
 
 struct Options {
@@ -35,6 +42,7 @@ struct Options {
   int threads = 0;
   std::vector<int> frozen_types;
   bool frozen_given = false;
+  std::string contacts, lammps_input;
 };
 
 Options parse(const Args& args) {
@@ -54,6 +62,10 @@ Options parse(const Args& args) {
       o.in = value();
     } else if (a == "--out") {
       o.out = value();
+    } else if (a == "--contacts") {
+      o.contacts = value();
+    } else if (a == "--lammps-input") {
+      o.lammps_input = value();
     } else if (a == "--threads") {
       o.threads = std::stoi(value());
     } else if (a == "--frozen-types") {
@@ -91,6 +103,9 @@ int verb_advance(const Args& args) {
 
   core::Particles particles;
   std::string source;
+  std::string contacts = o.contacts, lammps_input = o.lammps_input;
+  std::optional<ensemble::LammpsScript> script;
+  std::optional<ensemble::ParticleState> imported;  // with --contacts: the network
   if (!o.in.empty() || (r.has("initial") && r.json().at("initial").contains("dump"))) {
     std::string dump = o.in;
     std::vector<int> frozen = o.frozen_types;
@@ -104,12 +119,41 @@ int verb_advance(const Args& args) {
         for (double t : ini.numbers("frozen_types", 0)) frozen.push_back(static_cast<int>(t));
       else
         ini.mark_read("frozen_types");
+      if (contacts.empty())
+        contacts = ini.string("contacts", "");
+      else
+        ini.string("contacts", "");
+      if (lammps_input.empty())
+        lammps_input = ini.string("lammps_input", "");
+      else
+        ini.string("lammps_input", "");
       ini.mark_read("lattice");
       ini.finish();
     }
-    const auto frames = core::read_dump(dump);
-    if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
-    particles = core::particles_from_frame(frames.back(), dump, frozen);
+    if (!lammps_input.empty() && contacts.empty())
+      throw std::invalid_argument("--lammps-input names the columns of --contacts: give both");
+    if (!contacts.empty()) {
+      // the state with its contact network: the tangential forces give the shear history
+      if (!lammps_input.empty()) script = ensemble::read_lammps_script(lammps_input);
+      ensemble::LammpsImportOptions io;
+      io.frozen_types = frozen;
+      io.script = script ? &*script : nullptr;
+      io.assume_static = true;
+      const auto frames = core::read_dump(dump);
+      if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
+      io.timestep = frames.back().timestep;
+      imported = ensemble::import_lammps(dump, contacts, io);
+      if (imported->walls.size() != cfg.walls.size())
+        throw std::invalid_argument(
+            contacts + ": the state has " + std::to_string(imported->walls.size()) +
+            " analytic walls (fix wall/gran), " + o.config + " has " +
+            std::to_string(cfg.walls.size()) + ": their shear histories cannot be matched");
+      particles = imported->particles;
+    } else {
+      const auto frames = core::read_dump(dump);
+      if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
+      particles = core::particles_from_frame(frames.back(), dump, frozen);
+    }
     source = dump;
   } else {
     ensemble::JsonReader ini = r.object("initial");
@@ -159,6 +203,21 @@ int verb_advance(const Args& args) {
   core::Simulation sim(cfg, std::move(particles));
   const auto t0 = std::chrono::steady_clock::now();
   sim.setup();
+  if (imported) {
+    const auto rs = core::restore_shear_history(sim, imported->particles, imported->contacts);
+    if (rs.missing > 0)
+      throw std::runtime_error(contacts + ": " + std::to_string(rs.missing) +
+                               " contacts are not in the neighbour list of " + source +
+                               " (dumps of different timesteps?)");
+    std::printf(
+        "shear history rebuilt from the tangential forces of %zu pair and %zu wall "
+        "contacts (%s)\n",
+        rs.pairs, rs.walls, contacts.c_str());
+  } else if (source != "lattice") {
+    std::printf(
+        "shear history starts at zero (no --contacts): friction is reset, so grains "
+        "may slip until the tangential springs have reloaded\n");
+  }
   sim.timers().reset();
   const auto t1 = std::chrono::steady_clock::now();
   sim.run(steps);

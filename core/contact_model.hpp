@@ -141,6 +141,19 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
   return out;
 }
 
+// The shear history that gives the tangential force `ft` (on i) at overlap `delta` on a
+// contact at rest: the inverse of F_t = -h (k_t s + m_eff gamma_t v_tr) with v_tr = 0 and
+// h = 1 (Hooke) or sqrt(delta R_eff) (Hertz, the kernel's polyhertz). Exact wherever
+// gamma_t = 0 (Silbert; LAMMPS dampflag 0) or the contact does not slip; the Coulomb cap
+// |F_t| <= mu |F_n| holds for the result because it held for ft.
+inline void shear_from_tangential_force(const ContactParams& p, double delta, double r_eff,
+                                        const double ft[3], double s[3]) {
+  double h = 1.0;
+  if (p.law == ContactLaw::hertz) h = std::sqrt(delta * r_eff);
+  const double k = h * p.kt;
+  for (int a = 0; a < 3; ++a) s[a] = k > 0 ? -ft[a] / k : 0.0;
+}
+
 // Smallest number of steps per binary contact time allowed by validation: the undamped
 // Hooke collision of the lightest pair lasts pi sqrt(m_eff / k_n).
 inline double contact_time(const ContactParams& p, double m_eff) {

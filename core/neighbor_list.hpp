@@ -66,4 +66,19 @@ inline double separation(double xi, double xj, double L, bool periodic) {
   return xi - xj;
 }
 
+// r_i - r_j (nearest image on periodic axes) and its square, as the force loop computes them,
+// so that a contact rebuilt from positions has bitwise the normal the kernel used.
+struct PairSeparation {
+  double dx, dy, dz, rsq;
+};
+inline PairSeparation pair_separation(const Box& b, double xi, double yi, double zi, double xj,
+                                      double yj, double zj) {
+  PairSeparation s;
+  s.dx = separation(xi, xj, b.length(0), b.periodic[0]);
+  s.dy = separation(yi, yj, b.length(1), b.periodic[1]);
+  s.dz = separation(zi, zj, b.length(2), b.periodic[2]);
+  s.rsq = s.dx * s.dx + s.dy * s.dy + s.dz * s.dz;
+  return s;
+}
+
 }  // namespace forceline::core

@@ -536,6 +536,18 @@ std::string realisation_dir(const std::string& out, std::int64_t k) {
   return (fs::path(out) / name).string();
 }
 
+void adopt_experiment_copy(const std::string& dir, const Experiment& e,
+                           const std::string& source) {
+  const fs::path copy = fs::path(dir) / "experiment.json";
+  fs::create_directories(dir);
+  if (!fs::exists(copy)) create_text_exclusively(copy, e.source.dump(1) + "\n");
+  const nlohmann::json held = load_json_file(copy.string());
+  if (held != e.source)
+    throw std::invalid_argument(dir + " holds a different experiment (" + copy.string() +
+                                " differs from " + source + " at " +
+                                json_difference(held, e.source) + "); use another --out folder");
+}
+
 PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   if (o.out.empty()) throw std::invalid_argument("missing --out DIR");
   const fs::path out(o.out);
@@ -550,16 +562,9 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   if (o.realisations == 0 || o.realisations < -1)
     throw std::invalid_argument("--realisations must be >= 1");
 
-  // The folder belongs to one experiment: the first process creates experiment.json
-  // (exclusively: shards starting at once cannot each write their own), every process
-  // compares it with its experiment.
-  fs::create_directories(out);
-  if (!fs::exists(copy)) create_text_exclusively(copy, e.source.dump(1) + "\n");
-  const nlohmann::json held = load_json_file(copy.string());
-  if (held != e.source)
-    throw std::invalid_argument(o.out + " holds a different experiment (" + copy.string() +
-                                " differs from " + source + " at " +
-                                json_difference(held, e.source) + "); use another --out folder");
+  // The folder belongs to one experiment: the first process creates experiment.json,
+  // every process compares it with its experiment.
+  adopt_experiment_copy(o.out, e, source);
 
   // ... and one thread count per realisation; N only grows. ensemble.json is read and
   // rewritten under DIR/.ensemble.lock so that concurrent shards do not undo each other.

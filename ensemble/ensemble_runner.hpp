@@ -74,6 +74,12 @@ nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std
                                 int shard, int shards,
                                 const std::vector<RealisationOutcome>& outcomes, double run_wall);
 
+// An ensemble folder belongs to one experiment: creates DIR and, when it is absent,
+// DIR/experiment.json from `e` (exclusively: processes starting at once cannot each write
+// their own); throws when the copy holds a different experiment than `e` (read from
+// `source`). prepare_ensemble and `forceline import-lammps` start with it.
+void adopt_experiment_copy(const std::string& dir, const Experiment& e, const std::string& source);
+
 // Runs (or resumes) the ensemble; errors of one realisation are reported in its outcome
 // and the others go on. Throws only for problems with the ensemble itself (unreadable
 // experiment, DIR holding a different experiment, bad options).
