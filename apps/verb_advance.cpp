@@ -138,10 +138,7 @@ int verb_advance(const Args& args) {
       ensemble::LammpsImportOptions io;
       io.frozen_types = frozen;
       io.script = script ? &*script : nullptr;
-      io.assume_static = true;
-      const auto frames = core::read_dump(dump);
-      if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
-      io.timestep = frames.back().timestep;
+      io.assume_static = true;  // the last frame of the dump, and the contacts of its timestep
       imported = ensemble::import_lammps(dump, contacts, io);
       if (imported->walls.size() != cfg.walls.size())
         throw std::invalid_argument(

@@ -154,13 +154,19 @@ inline std::string input_script(const Run& run) {
   return s.str();
 }
 
-// A fresh folder under the system temporary directory, removed when the run succeeded.
+// A fresh folder under the system temporary directory, removed when the run succeeded
+// (kept, and named, under FORCELINE_KEEP_LAMMPS=1, to look at LAMMPS' inputs and logs).
 class TempDir {
  public:
   TempDir() {
     std::string tmpl = (std::filesystem::temp_directory_path() / "forceline-lammps-XXXXXX");
     if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed for " + tmpl);
     path_ = tmpl;
+    const char* k = std::getenv("FORCELINE_KEEP_LAMMPS");
+    if (k && std::string(k) == "1") {
+      keep_ = true;
+      MESSAGE("LAMMPS folder kept: " << path_);
+    }
   }
   ~TempDir() {
     if (!keep_) {
@@ -202,6 +208,19 @@ inline Frame frame_from_dump(const core::DumpFrame& f, const std::string& file) 
   return out;
 }
 
+// Runs `lmp -in INPUT` in `dir` (log in dir/log.lammps); throws with the end of LAMMPS' log,
+// keeping the folder, when it fails.
+inline void run_lmp(const std::string& lmp, TempDir& dir, const std::string& input) {
+  const std::string cmd = "cd '" + dir.path() + "' && OMP_NUM_THREADS=1 '" + lmp + "' -in '" +
+                          input + "' -log log.lammps -screen none -echo log > stdout.txt 2>&1";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    dir.keep();
+    throw std::runtime_error("lmp failed (status " + std::to_string(rc) + ") in " + dir.path() +
+                             ":\n" + tail_of_file(dir.path() + "/log.lammps", 1500));
+  }
+}
+
 // Runs LAMMPS on the run's input; throws with the end of LAMMPS' log when it fails.
 inline std::vector<Frame> run_lammps(const Run& run, const std::string& lmp) {
   TempDir dir;
@@ -209,15 +228,7 @@ inline std::vector<Frame> run_lammps(const Run& run, const std::string& lmp) {
     std::ofstream(dir.path() + "/data.in") << data_file(run);
     std::ofstream(dir.path() + "/in.test") << input_script(run);
   }
-  const std::string cmd = "cd '" + dir.path() + "' && OMP_NUM_THREADS=1 '" + lmp +
-                          "' -in in.test -log log.lammps -screen none -echo log > stdout.txt "
-                          "2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    dir.keep();
-    throw std::runtime_error("lmp failed (status " + std::to_string(rc) + ") in " + dir.path() +
-                             ":\n" + tail_of_file(dir.path() + "/log.lammps", 1500));
-  }
+  run_lmp(lmp, dir, "in.test");
   const std::string dump = dir.path() + "/dump.out";
   std::vector<Frame> frames;
   for (const auto& f : core::read_dump(dump)) frames.push_back(frame_from_dump(f, dump));

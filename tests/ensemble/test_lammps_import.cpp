@@ -166,7 +166,7 @@ void check_four_atom_state(const ensemble::ParticleState& s, const LammpsImportR
 
 }  // namespace
 
-TEST_CASE("LAMMPS import: columns are found by name in any order, non-touching pairs dropped") {
+TEST_CASE("import-lammps parser: columns are found by name in any order, non-touching pairs dropped") {
   const Table atoms = atoms_table().permuted({"radius", "z", "id", "mass", "y", "type", "x"});
   const Table contacts = contacts_table().permuted(
       {"p3", "fz", "patom2", "dist", "p1", "index", "fx", "patom1", "p2", "fy", "p4"});
@@ -181,7 +181,7 @@ TEST_CASE("LAMMPS import: columns are found by name in any order, non-touching p
   check_four_atom_state(ensemble::import_lammps(g.atoms, g.contacts, frozen_type_2(), &rep2), rep2);
 }
 
-TEST_CASE("LAMMPS import: c_ID[k] columns are named by the computes of the input script") {
+TEST_CASE("import-lammps parser: c_ID[k] columns are named by the computes of the input script") {
   Table c = contacts_table();
   c.cols = {"c_pl[1]", "c_pl[2]", "c_pp[1]", "c_pp[2]", "c_pp[3]",
             "c_pp[4]", "c_pp[5]", "c_pp[6]", "c_pp[7]", "c_pp[8]"};
@@ -229,7 +229,7 @@ TEST_CASE("LAMMPS import: c_ID[k] columns are named by the computes of the input
   }
 }
 
-TEST_CASE("LAMMPS import: a missing required column is named with its file") {
+TEST_CASE("import-lammps parser: a missing required column is named with its file") {
   SUBCASE("contacts without p2 (the tangential force, y)") {
     const Files f = write_case("no_p2", atoms_table(), contacts_table().without("p2"));
     const std::string e = import_error(f, frozen_type_2());
@@ -263,7 +263,7 @@ TEST_CASE("LAMMPS import: a missing required column is named with its file") {
   }
 }
 
-TEST_CASE("LAMMPS import: bad contact rows are refused naming the pair and the problem") {
+TEST_CASE("import-lammps parser: bad contact rows are refused naming the pair and the problem") {
   auto with_row = [](std::size_t k, std::vector<double> row) {
     Table t = contacts_table();
     t.rows[k] = std::move(row);
@@ -292,7 +292,7 @@ TEST_CASE("LAMMPS import: bad contact rows are refused naming the pair and the p
   }
 }
 
-TEST_CASE("LAMMPS import: fix wall/gran contacts become wall contacts of the right plane") {
+TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of the right plane") {
   // atom 5 rests on the lower plane z = -2, atom 6 touches the upper one z = 3 (one fix, both)
   Table atoms{{"id", "type", "x", "y", "z", "radius", "mass", "f_w[1]", "f_w[2]", "f_w[3]",
                "f_w[4]", "f_w[5]", "f_w[6]", "f_w[7]", "f_w[8]"},
@@ -349,7 +349,7 @@ TEST_CASE("LAMMPS import: fix wall/gran contacts become wall contacts of the rig
   }
 }
 
-TEST_CASE("LAMMPS input: unreadable commands are named with file and line") {
+TEST_CASE("import-lammps script reader: unreadable commands are named with file and line") {
   CHECK_THROWS_WITH_AS(ensemble::parse_lammps_script("\n\nfix g all gravity 1 chute 20\n", "a.in"),
                        doctest::Contains("a.in:3"), std::runtime_error);
   CHECK_THROWS_WITH_AS(ensemble::parse_lammps_script(
