@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/lammps_import.hpp"
@@ -46,16 +47,9 @@ docs/LAMMPS_IMPORT.md has the LAMMPS lines that write both dumps.
 )";
 
 int parse_type(const std::string& s) {
-  std::size_t used = 0;
-  int v = 0;
-  try {
-    v = std::stoi(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != s.size() || v < 1)
-    throw std::invalid_argument("--frozen-types: bad type '" + s + "'");
-  return v;
+  const long long v = parse_integer("--frozen-types", s);
+  if (v < 1) throw std::invalid_argument("--frozen-types: bad type '" + s + "'");
+  return static_cast<int>(v);
 }
 
 bool is_integer(const std::string& s) {
@@ -96,15 +90,15 @@ int verb_import_lammps(const Args& args) {
     } else if (s == "--frozen-group") {
       opt.frozen_group = value();
     } else if (s == "--timestep") {
-      opt.timestep = std::stoll(value());
+      opt.timestep = parse_integer(s, value());
     } else if (s == "--static-threshold") {
-      opt.static_threshold = std::stod(value());
+      opt.static_threshold = parse_number(s, value());
       if (!(*opt.static_threshold > 0))
         throw std::invalid_argument("--static-threshold must be > 0");
     } else if (s == "--assume-static") {
       opt.assume_static = true;
     } else if (s == "--realisation") {
-      realisation = std::stoll(value());
+      realisation = parse_integer(s, value());
       if (*realisation < 0) throw std::invalid_argument("--realisation must be >= 0");
     } else if (!s.empty() && s[0] == '-') {
       throw std::invalid_argument("unknown option " + s + " (see forceline import-lammps --help)");
