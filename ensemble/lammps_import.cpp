@@ -328,6 +328,14 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
                                         contact_column(cf, kw, "p3", contacts_path, true)};
     const auto* dist = contact_column(cf, kw, "dist", contacts_path, false);
     rep.rows = cf.rows();
+    // what the dump's digits allow: a 6-digit dump (LAMMPS' default) rounds coordinates by
+    // 5e-7 of their size, so distances by ~1e-6 of the box and directions by ~1e-6 of the
+    // box over a diameter; 17 digits pass with 1e-10 to spare
+    double extent = 1;
+    for (int a = 0; a < 3; ++a)
+      extent = std::max({extent, std::fabs(box.lo[static_cast<std::size_t>(a)]),
+                         std::fabs(box.hi[static_cast<std::size_t>(a)])});
+    const double dist_tol = 1e-5 * extent, dir_tol = 1e-4 + 1e-5 * extent;
     std::set<std::pair<std::int64_t, std::int64_t>> seen;
     for (std::size_t k = 0; k < cf.rows(); ++k) {
       const std::int32_t a = index_of((*id1)[k], contacts_path, k);
@@ -347,16 +355,20 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       const double Ft[3] = {(*ft[0])[k], (*ft[1])[k], (*ft[2])[k]};
       const double fn_mag = std::sqrt(Fn[0] * Fn[0] + Fn[1] * Fn[1] + Fn[2] * Fn[2]);
       const double ft_mag = std::sqrt(Ft[0] * Ft[0] + Ft[1] * Ft[1] + Ft[2] * Ft[2]);
-      if (dist && std::fabs(d - r) > 1e-6 * (1 + r))
+      if (dist && std::fabs(d - r) > dist_tol)
         fail(contacts_path, pair + ": dist " + fmt(d) + " but the atoms are " + fmt(r) +
                                 " apart in " + atoms_path + " (dumps of different steps?)");
       if (!(d < radsum)) {
-        // gran/* single() gives zero force beyond contact; anything else is not a contact
-        if (fn_mag != 0 || ft_mag != 0)
+        // gran/* single() gives exactly zero force beyond contact: a pair without force is a
+        // neighbour that does not touch; one with a force touched LAMMPS, and is a contact
+        // whose overlap the dump's digits lost, unless it is apart by more than they allow
+        if (fn_mag == 0 && ft_mag == 0) {
+          ++rep.not_touching;
+          continue;
+        }
+        if (d >= radsum + dist_tol)
           fail(contacts_path, pair + " does not touch (distance " + fmt(d) + " >= " + fmt(radsum) +
                                   ") but carries a force: a cohesive model?");
-        ++rep.not_touching;
-        continue;
       }
       if (p.frozen(ua) && p.frozen(ub)) {
         ++rep.frozen_pairs;
@@ -364,13 +376,13 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       }
       const double nv[3] = {s.dx / r, s.dy / r, s.dz / r};
       // the normal force lies along the line of centres and the tangential one across it
-      // (to the precision of the dump: 1e-4 admits even 6-digit dumps)
+      // (to the precision of the dump, dir_tol)
       const double cross[3] = {Fn[1] * nv[2] - Fn[2] * nv[1], Fn[2] * nv[0] - Fn[0] * nv[2],
                                Fn[0] * nv[1] - Fn[1] * nv[0]};
       const double along = std::fabs(Ft[0] * nv[0] + Ft[1] * nv[1] + Ft[2] * nv[2]);
       if (std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]) >
-              1e-4 * fn_mag + 1e-300 ||
-          along > 1e-4 * (fn_mag + ft_mag))
+              dir_tol * fn_mag + 1e-300 ||
+          along > dir_tol * (fn_mag + ft_mag))
         fail(contacts_path, pair +
                                 ": fx fy fz is not along the line of centres or p1 p2 p3 "
                                 "not across it: the columns are not the normal and "
@@ -387,7 +399,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       c.ftx = Ft[0];
       c.fty = Ft[1];
       c.ftz = Ft[2];
-      c.overlap = radsum - d;
+      c.overlap = std::max(0.0, radsum - d);
       contacts.push_back(c);
       ++rep.pairs;
     }
@@ -539,8 +551,9 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
     rep.notes.push_back(
         "warning: the contacts and gravity differ from the dumped forces by up to " +
         fmt(rep.force_mismatch) +
-        " of the mean normal force: contacts missing from the dumps, or not a snapshot of one "
-        "force evaluation (dump after `run 0`, with `newton on`; docs/LAMMPS_IMPORT.md)");
+        " of the mean normal force: contacts missing from the dumps, fewer than 17 digits "
+        "(dump_modify format float %.17g), or not a snapshot of one force evaluation (dump "
+        "after `run 0`, with `newton on`; docs/LAMMPS_IMPORT.md)");
 
   // ---- static? ----
   const bool has_v = af.column("vx") >= 0 && af.column("vy") >= 0 && af.column("vz") >= 0;

@@ -166,7 +166,8 @@ void check_four_atom_state(const ensemble::ParticleState& s, const LammpsImportR
 
 }  // namespace
 
-TEST_CASE("import-lammps parser: columns are found by name in any order, non-touching pairs dropped") {
+TEST_CASE(
+    "import-lammps parser: columns are found by name in any order, non-touching pairs dropped") {
   const Table atoms = atoms_table().permuted({"radius", "z", "id", "mass", "y", "type", "x"});
   const Table contacts = contacts_table().permuted(
       {"p3", "fz", "patom2", "dist", "p1", "index", "fx", "patom1", "p2", "fy", "p4"});
@@ -292,6 +293,23 @@ TEST_CASE("import-lammps parser: bad contact rows are refused naming the pair an
   }
 }
 
+TEST_CASE("import-lammps parser: a pair with a force whose overlap the digits lost is a contact") {
+  // 6-digit dumps round a tiny overlap away: distance == R1 + R2, yet LAMMPS gave a force
+  // (gran/* styles give exactly zero beyond contact), so the pair touched
+  Table atoms = atoms_table();
+  atoms.rows[1][2] = 1.0;  // atom 2 at x = 1: |r_1 - r_2| = R_1 + R_2
+  Table contacts = contacts_table();
+  contacts.rows[0] = {1, 2, 1.0, -1e-3, 0, 0, 0, 1e-4, 0, 1e-4};
+  const Files f = write_case("lost_overlap", atoms, contacts);
+  LammpsImportReport rep;
+  const auto s = ensemble::import_lammps(f.atoms, f.contacts, frozen_type_2(), &rep);
+  CHECK(rep.pairs == 2);
+  CHECK(rep.not_touching == 1);  // (1, 4): no force
+  REQUIRE(s.contacts.size() == 2);
+  CHECK(s.contacts[0].fnx == -1e-3);
+  CHECK(s.contacts[0].overlap == 0.0);  // not negative: a Hertz history rebuild takes its root
+}
+
 TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of the right plane") {
   // atom 5 rests on the lower plane z = -2, atom 6 touches the upper one z = 3 (one fix, both)
   Table atoms{{"id", "type", "x", "y", "z", "radius", "mass", "f_w[1]", "f_w[2]", "f_w[3]",
@@ -347,6 +365,24 @@ TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of 
         "r.in");
     CHECK(import_error(f, {}, &region).find("wall/gran/region") != std::string::npos);
   }
+}
+
+TEST_CASE("import-lammps: the documented LAMMPS example's experiment and input read") {
+  const std::string dir = std::string(FORCELINE_SOURCE_DIR) + "/examples/lammps/";
+  const auto e = ensemble::read_experiment(dir + "slot_silo.json");
+  CHECK(e.geometry == "silo");
+  const auto s = ensemble::read_lammps_script(dir + "in.slot_silo");
+  CHECK(s.freeze_group == "bumpy");
+  REQUIRE(s.gravity);
+  CHECK(*s.gravity == 1.0);
+  REQUIRE(s.compute("pp"));
+  CHECK(s.compute("pp")->keywords ==
+        std::vector<std::string>{"dist", "fx", "fy", "fz", "p1", "p2", "p3", "p4"});
+  REQUIRE(s.timestep);
+  CHECK(*s.timestep == e.model.dt);
+  REQUIRE(s.pair);
+  CHECK(s.pair->kn == e.model.contact.kn);
+  CHECK(s.pair->mu == e.model.contact.mu);
 }
 
 TEST_CASE("import-lammps script reader: unreadable commands are named with file and line") {
