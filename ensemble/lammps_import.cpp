@@ -1,10 +1,10 @@
 #include "ensemble/lammps_import.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <numeric>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -336,16 +336,20 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       extent = std::max({extent, std::fabs(box.lo[static_cast<std::size_t>(a)]),
                          std::fabs(box.hi[static_cast<std::size_t>(a)])});
     const double dist_tol = 1e-5 * extent, dir_tol = 1e-4 + 1e-5 * extent;
-    std::set<std::pair<std::int64_t, std::int64_t>> seen;
+    // (smaller id, larger id, entry) of every row: a pair listed twice is refused
+    std::vector<std::array<std::int64_t, 3>> seen;
+    seen.reserve(cf.rows());
     for (std::size_t k = 0; k < cf.rows(); ++k) {
       const std::int32_t a = index_of((*id1)[k], contacts_path, k);
       const std::int32_t b = index_of((*id2)[k], contacts_path, k);
       const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
-      const std::string pair = "pair (" + std::to_string(p.id[ua]) + ", " +
-                               std::to_string(p.id[ub]) + ") at entry " + std::to_string(k + 1);
-      if (a == b) fail(contacts_path, pair + ": an atom paired with itself");
-      if (!seen.insert({std::min(p.id[ua], p.id[ub]), std::max(p.id[ua], p.id[ub])}).second)
-        fail(contacts_path, pair + " appears twice");
+      auto pair = [&] {
+        return "pair (" + std::to_string(p.id[ua]) + ", " + std::to_string(p.id[ub]) +
+               ") at entry " + std::to_string(k + 1);
+      };
+      if (a == b) fail(contacts_path, pair() + ": an atom paired with itself");
+      seen.push_back({std::min(p.id[ua], p.id[ub]), std::max(p.id[ua], p.id[ub]),
+                      static_cast<std::int64_t>(k + 1)});
       const auto s =
           core::pair_separation(box, p.x[ua], p.y[ua], p.z[ua], p.x[ub], p.y[ub], p.z[ub]);
       const double r = std::sqrt(s.rsq);
@@ -356,7 +360,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       const double fn_mag = std::sqrt(Fn[0] * Fn[0] + Fn[1] * Fn[1] + Fn[2] * Fn[2]);
       const double ft_mag = std::sqrt(Ft[0] * Ft[0] + Ft[1] * Ft[1] + Ft[2] * Ft[2]);
       if (dist && std::fabs(d - r) > dist_tol)
-        fail(contacts_path, pair + ": dist " + fmt(d) + " but the atoms are " + fmt(r) +
+        fail(contacts_path, pair() + ": dist " + fmt(d) + " but the atoms are " + fmt(r) +
                                 " apart in " + atoms_path + " (dumps of different steps?)");
       if (!(d < radsum)) {
         // gran/* single() gives exactly zero force beyond contact: a pair without force is a
@@ -367,8 +371,8 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
           continue;
         }
         if (d >= radsum + dist_tol)
-          fail(contacts_path, pair + " does not touch (distance " + fmt(d) + " >= " + fmt(radsum) +
-                                  ") but carries a force: a cohesive model?");
+          fail(contacts_path, pair() + " does not touch (distance " + fmt(d) + " >= " +
+                                  fmt(radsum) + ") but carries a force: a cohesive model?");
       }
       if (p.frozen(ua) && p.frozen(ub)) {
         ++rep.frozen_pairs;
@@ -383,7 +387,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       if (std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]) >
               dir_tol * fn_mag + 1e-300 ||
           along > dir_tol * (fn_mag + ft_mag))
-        fail(contacts_path, pair +
+        fail(contacts_path, pair() +
                                 ": fx fy fz is not along the line of centres or p1 p2 p3 "
                                 "not across it: the columns are not the normal and "
                                 "tangential forces of a granular pair style");
@@ -403,6 +407,13 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
       contacts.push_back(c);
       ++rep.pairs;
     }
+    std::sort(seen.begin(), seen.end());
+    for (std::size_t k = 1; k < seen.size(); ++k)
+      if (seen[k][0] == seen[k - 1][0] && seen[k][1] == seen[k - 1][1])
+        fail(contacts_path, "pair (" + std::to_string(seen[k][0]) + ", " +
+                                std::to_string(seen[k][1]) + ") appears twice (entries " +
+                                std::to_string(seen[k - 1][2]) + " and " +
+                                std::to_string(seen[k][2]) + ")");
   }
 
   // ---- analytic walls ----
