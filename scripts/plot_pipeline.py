@@ -175,6 +175,7 @@ def main():
         if cdepth is not None and csum is not None:
             H = csum["depth"]  # heights above the base = H - depth
             ax.plot(H - cdepth["z"], cdepth["wall_shear_right"], color="tab:red", lw=1.8, label="closure")
+        ax.set_xlim(0, 1.05 * float(a.attrs["height"]))  # the filled height
         ax.set_xlabel("height above the base / d_p")
         ax.set_ylabel(r"wall $\sigma_{xz}$ / (" + STRESS + ")")
         ax.legend(fontsize=8)
