@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
@@ -49,19 +50,19 @@ Options parse(const Args& args) {
       std::fputs(kHelp, stdout);
       std::exit(0);
     } else if (a == "--steps") {
-      o.steps = std::stoll(value());
+      o.steps = option_integer(a, value(), 0, std::numeric_limits<std::int64_t>::max());
     } else if (a == "--in") {
       o.in = value();
     } else if (a == "--out") {
       o.out = value();
     } else if (a == "--threads") {
-      o.threads = std::stoi(value());
+      o.threads = static_cast<int>(option_integer(a, value(), 1));
     } else if (a == "--frozen-types") {
       o.frozen_given = true;
       std::string v = value();
       for (std::size_t p = 0; p < v.size();) {
         const std::size_t q = v.find(',', p);
-        o.frozen_types.push_back(std::stoi(v.substr(p, q - p)));
+        o.frozen_types.push_back(static_cast<int>(option_integer(a, v.substr(p, q - p))));
         p = q == std::string::npos ? v.size() : q + 1;
       }
     } else if (!a.empty() && a[0] == '-') {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/reducers/analysis.hpp"
 
@@ -44,14 +45,15 @@ int verb_analyse(const Args& args) {
     } else if (s == "--out") {
       out = value();
     } else if (s == "--bin") {
-      opt.bin = std::stod(value());
+      opt.bin = option_number(s, value());
       if (!(opt.bin > 0)) throw std::invalid_argument("--bin must be > 0");
     } else if (s == "--walks") {
-      opt.walks_per_start = std::stoi(value());
+      opt.walks_per_start = static_cast<int>(option_integer(s, value()));
       if (opt.walks_per_start < 2)
         throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
     } else if (s == "--seed") {
-      opt.seed = std::stoull(value());
+      opt.seed = static_cast<std::uint64_t>(
+          option_integer(s, value(), 0, std::numeric_limits<std::int64_t>::max()));
     } else if (s == "--walk-force") {
       opt.network.walk_force = force(value());
     } else if (s == "--line-force") {

@@ -65,7 +65,14 @@ int verb_closure(const Args& args) {
   std::vector<closure::Observation> observed;
   if (!compare_path.empty()) observed = closure::read_observations(compare_path);
 
-  const closure::Solution s = closure::solve(cfg.problem);
+  // a field that is valid JSON but not finite (or D < 0) somewhere: named with the file
+  const closure::Solution s = [&] {
+    try {
+      return closure::solve(cfg.problem);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(config_path + ": " + e.what());
+    }
+  }();
   const std::string provenance = std::string("forceline ") + FORCELINE_VERSION + " (" +
                                  FORCELINE_GIT_REV + "), forceline closure " + config_path;
   const auto written = closure::write_outputs(s, cfg, out_dir, provenance);

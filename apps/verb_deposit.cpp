@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "core/lammps_dump.hpp"
 #include "ensemble/experiment.hpp"
@@ -39,11 +40,11 @@ int verb_deposit(const Args& args) {
       std::fputs(kHelp, stdout);
       return 0;
     } else if (args[a] == "--realisation") {
-      k = std::stoll(value());
+      k = option_integer("--realisation", value(), 0, std::numeric_limits<std::int64_t>::max());
     } else if (args[a] == "--out") {
       out = value();
     } else if (args[a] == "--threads") {
-      threads = std::stoi(value());
+      threads = static_cast<int>(option_integer("--threads", value(), 1));
     } else if (args[a][0] == '-') {
       throw std::invalid_argument("unknown option " + args[a]);
     } else {

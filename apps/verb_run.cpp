@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/options.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
 
@@ -51,23 +52,6 @@ extern "C" void on_signal(int sig) {
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  auto number = [](const std::string& opt, const std::string& v) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size()) throw std::invalid_argument(opt + ": expected a number, got '" + v + "'");
-    return x;
-  };
-  auto integer = [&](const std::string& opt, const std::string& v) {
-    const double x = number(opt, v);
-    if (x != static_cast<double>(static_cast<long long>(x)))
-      throw std::invalid_argument(opt + ": expected an integer, got '" + v + "'");
-    return static_cast<long long>(x);
-  };
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {
@@ -80,13 +64,13 @@ int verb_run(const Args& args) {
     } else if (opt == "--out") {
       o.out = value();
     } else if (opt == "--realisations") {
-      o.realisations = integer(opt, value());
+      o.realisations = option_integer(opt, value());
       if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
     } else if (opt == "--threads") {
-      o.threads = static_cast<int>(integer(opt, value()));
+      o.threads = static_cast<int>(option_integer(opt, value()));
       if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
     } else if (opt == "--threads-per-realisation") {
-      o.threads_per_realisation = static_cast<int>(integer(opt, value()));
+      o.threads_per_realisation = static_cast<int>(option_integer(opt, value()));
       if (o.threads_per_realisation < 1)
         throw std::invalid_argument("--threads-per-realisation must be >= 1");
     } else if (opt == "--resume") {
@@ -96,19 +80,19 @@ int verb_run(const Args& args) {
     } else if (opt == "--log") {
       o.progress_mode = 0;
     } else if (opt == "--checkpoint-every") {
-      o.checkpoint_every = number(opt, value());
+      o.checkpoint_every = option_number(opt, value());
       if (!(o.checkpoint_every >= 0))
         throw std::invalid_argument("--checkpoint-every must be >= 0");
     } else if (opt == "--checkpoint-wall") {
-      o.checkpoint_wall = number(opt, value());
+      o.checkpoint_wall = option_number(opt, value());
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
     } else if (opt == "--shard") {
       const std::string v = value();
       const auto slash = v.find('/');
       if (slash == std::string::npos)
         throw std::invalid_argument("--shard: expected K/N, got '" + v + "'");
-      o.shard = static_cast<int>(integer(opt, v.substr(0, slash)));
-      o.shards = static_cast<int>(integer(opt, v.substr(slash + 1)));
+      o.shard = static_cast<int>(option_integer(opt, v.substr(0, slash)));
+      o.shards = static_cast<int>(option_integer(opt, v.substr(slash + 1)));
     } else if (!opt.empty() && opt[0] == '-') {
       throw std::invalid_argument("unknown option '" + opt + "' (see forceline run --help)");
     } else if (o.experiment.empty()) {
@@ -126,6 +110,9 @@ int verb_run(const Args& args) {
   sa.sa_flags = SA_RESETHAND;  // a second signal terminates at once
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // past a file size limit (ulimit -f) a write then fails with EFBIG and is reported like a
+  // full disk, the last checkpoint kept, instead of the process dying of SIGXFSZ
+  std::signal(SIGXFSZ, SIG_IGN);
   o.stop = &g_stop;
 
   const auto rep = ensemble::run_ensemble(o);

@@ -294,7 +294,7 @@ ClosureConfig parse_config(const std::string& text, const std::string& filename)
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number out of range (1e999)
     throw ConfigError(file + ": not valid JSON: " + e.what());
   }
   ClosureConfig cfg;
@@ -308,8 +308,12 @@ ClosureConfig parse_config(const std::string& text, const std::string& filename)
   p.geometry = parse_geometry(top.object("geometry"));
   if (!top.has("drift")) top.fail("drift", "missing (a number, or preset / expression / table)");
   p.drift = parse_field(top.raw("drift"), "/drift", file, true);
-  if (top.has("diffusivity"))
-    p.diffusivity = parse_field(top.raw("diffusivity"), "/diffusivity", file, false);
+  if (top.has("diffusivity")) {
+    const json& d = top.raw("diffusivity");
+    if (d.is_number() && !(d.get<double>() >= 0))
+      top.fail("diffusivity", "must be >= 0 (D is a variance rate, eq. 2.4)");
+    p.diffusivity = parse_field(d, "/diffusivity", file, false);
+  }
   p.rho_g = top.number_in("rho_g", 0, inf, false, false);
   if (top.has("top_load")) {
     const Field load = parse_field(top.raw("top_load"), "/top_load", file, false);
@@ -325,6 +329,13 @@ ClosureConfig parse_config(const std::string& text, const std::string& filename)
     p.lateral_cells = grid.integer("lateral_cells", p.lateral_cells, 3, 1 << 20);
     p.depth_steps = grid.integer("depth_steps", p.depth_steps, 1, 1 << 24);
     p.store_every = grid.integer("store_every", p.store_every, 1, 1 << 24);
+    // the solution keeps four (levels x cells) tables: refuse what cannot fit in memory
+    const double stored = (static_cast<double>(p.depth_steps) / p.store_every + 2) *
+                          (static_cast<double>(p.lateral_cells) + 1);
+    if (stored > static_cast<double>(1 << 27))
+      grid.fail("store_every",
+                "depth_steps / store_every x lateral_cells = " + std::to_string(stored) +
+                    " stored values per field (over 2^27, 1 GiB): raise store_every");
     grid.finish();
   }
   if (top.has("scheme")) {
@@ -353,6 +364,9 @@ ClosureConfig parse_config(const std::string& text, const std::string& filename)
 }
 
 ClosureConfig load_config(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open");
   std::stringstream ss;

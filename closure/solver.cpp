@@ -77,11 +77,11 @@ class Integrator {
     L.D_right = p_.diffusivity(v);
     for (int f = 0; f <= n_; ++f)
       if (!std::isfinite(L.uf[f]))
-        throw std::runtime_error("drift is not finite at x = " + std::to_string(L.xf[f]) +
+        throw std::runtime_error("/drift: not finite at x = " + std::to_string(L.xf[f]) +
                                  ", z = " + std::to_string(z));
     for (int j = 0; j < n_; ++j)
       if (!(L.Dc[j] >= 0) || !std::isfinite(L.Dc[j]))
-        throw std::runtime_error("diffusivity must be finite and >= 0 (x = " +
+        throw std::runtime_error("/diffusivity: must be finite and >= 0 (x = " +
                                  std::to_string(L.xc[j]) + ", z = " + std::to_string(z) + ")");
   }
 

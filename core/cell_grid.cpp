@@ -45,8 +45,10 @@ void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
     const double p[3] = {x[i], y[i], z[i]};
     int c[3];
     for (int a = 0; a < 3; ++a) {
-      int k = static_cast<int>(std::floor((p[a] - lo_[a]) * inv_[a]));
-      c[a] = std::clamp(k, 0, n_[a] - 1);
+      // clamped as a double: a grain far outside the box (or NaN) must not overflow the
+      // conversion to int (undefined behaviour)
+      const double k = std::floor((p[a] - lo_[a]) * inv_[a]);
+      c[a] = k > 0 ? static_cast<int>(std::min(k, static_cast<double>(n_[a] - 1))) : 0;
     }
     const std::int32_t cell = flat(c[0], c[1], c[2]);
     cell_[i] = cell;

@@ -198,7 +198,7 @@ bool Simulation::needs_rebuild() const {
   return false;
 }
 
-template <ContactLaw Law, bool Record>
+template <ContactLaw Law, bool Record, bool Guard>
 void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
                            double* __restrict fy, double* __restrict fz, double* __restrict tx,
                            double* __restrict ty, double* __restrict tz, bool update_history,
@@ -306,10 +306,12 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
         tx[j] -= radj * o.tor1;
         ty[j] -= radj * o.tor2;
         tz[j] -= radj * o.tor3;
-        const double ov = c.radsum - o.r;
-        if (ov > max_ov) {
-          max_ov = ov;
-          max_pair = k;
+        if constexpr (Guard) {
+          const double ov = c.radsum - o.r;
+          if (ov > max_ov) {
+            max_ov = ov;
+            max_pair = k;
+          }
         }
         if constexpr (Record) {
           contacts_[static_cast<std::size_t>(k)] =
@@ -335,10 +337,12 @@ void Simulation::pair_forces(bool update_history) {
   if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
   max_overlap_ = 0.0;
   max_overlap_pair_ = -1;
+  // the guard's overlap tracking is compiled out of the loop when it is off
+  const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
+                               : &Simulation::pair_rows<Law, Record, false>;
   if (T == 1) {
-    pair_rows<Law, Record>(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
-                           p_.ty.data(), p_.tz.data(), update_history, max_overlap_,
-                           max_overlap_pair_);
+    (this->*rows)(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(),
+                  p_.tz.data(), update_history, max_overlap_, max_overlap_pair_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
@@ -363,10 +367,10 @@ void Simulation::pair_forces(bool update_history) {
         buf.assign(6 * n, 0.0);
         for (int c = 0; c < 6; ++c) b[c] = buf.data() + static_cast<std::size_t>(c) * n;
       }
-      pair_rows<Law, Record>(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
-                             static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0],
-                             b[1], b[2], b[3], b[4], b[5], update_history,
-                             tmax[static_cast<std::size_t>(t)], tpair[static_cast<std::size_t>(t)]);
+      (this->*rows)(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
+                    static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0], b[1],
+                    b[2], b[3], b[4], b[5], update_history, tmax[static_cast<std::size_t>(t)],
+                    tpair[static_cast<std::size_t>(t)]);
 #pragma omp barrier
       // reduce in thread order: deterministic for a fixed thread count
       const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
@@ -398,6 +402,9 @@ void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
   const ContactParams& cp = cfg_.contact;
   const int T = cfg_.threads;
+  const bool guard = cfg_.guard;
+  wall_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
+  wall_max_particle_.assign(static_cast<std::size_t>(2 * T), -1);  // (particle, wall) per thread
   for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
     const Wall& wall = cfg_.walls[w];
     WallHistory& h = wall_hist_[w];
@@ -445,6 +452,11 @@ void Simulation::wall_forces(bool update_history) {
         acc[0] += o.fx;
         acc[1] += o.fy;
         acc[2] += o.fz;
+        if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
+          wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
+          wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
+          wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
+        }
         if constexpr (Record) {
           rec[static_cast<std::size_t>(t)].push_back(
               make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
@@ -459,6 +471,14 @@ void Simulation::wall_forces(bool update_history) {
     if constexpr (Record)
       for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
   }
+  max_wall_overlap_ = 0.0;
+  max_wall_particle_ = max_wall_ = -1;
+  for (std::size_t t = 0; t < static_cast<std::size_t>(T); ++t)
+    if (wall_max_ov_[t] > max_wall_overlap_) {
+      max_wall_overlap_ = wall_max_ov_[t];
+      max_wall_particle_ = wall_max_particle_[2 * t];
+      max_wall_ = wall_max_particle_[2 * t + 1];
+    }
 }
 
 void Simulation::body_forces() {
@@ -521,6 +541,17 @@ void Simulation::compute_forces(bool update_history) {
 }
 
 void Simulation::check_guard() const {
+  if (!cfg_.guard) return;
+  if (max_wall_overlap_ > cfg_.max_overlap && max_wall_overlap_ >= max_overlap_) {
+    const auto w = static_cast<std::size_t>(max_wall_);
+    std::ostringstream m;
+    m << "step " << step_ << ": overlap " << max_wall_overlap_ << " d_p between particle id "
+      << p_.id[static_cast<std::size_t>(max_wall_particle_)] << " and wall "
+      << (cfg_.walls[w].name.empty() ? std::to_string(w) : "'" + cfg_.walls[w].name + "'")
+      << " exceeds the guard " << cfg_.max_overlap
+      << " d_p (time step too large for the stiffness, or a grain driven into the wall)";
+    throw SimulationError(m.str());
+  }
   if (max_overlap_ > cfg_.max_overlap && max_overlap_pair_ >= 0) {
     const auto& nb = nlist_.rows();
     const auto k = static_cast<std::size_t>(max_overlap_pair_);

@@ -3,6 +3,7 @@
 // `fix nve/sphere` (half kick, drift, neighbours, forces, half kick). The driver owns the
 // neighbour list, periodic images, Newton's third law and the accumulation; the contact law
 // is chosen once per force call. Results are bitwise reproducible for a fixed thread count.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <stdexcept>
@@ -28,6 +29,9 @@ struct SimulationConfig {
   std::vector<Wall> walls;
   int threads = 1;           // OpenMP threads inside this realisation
   double max_overlap = 0.1;  // blow-up guard: largest overlap allowed, in d_p
+  // Off only to measure what the overlap guard costs (bench/dem_bench --guard); the check
+  // for non-finite positions at every neighbour build stays on (the cell grid needs it).
+  bool guard = true;
 };
 
 // A NaN or a runaway overlap: the message names step, particle and cause.
@@ -92,8 +96,9 @@ class Simulation {
   std::size_t mobile_count() const;
   // Force exerted by wall w on the grains at the last force evaluation.
   const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }
-  // Largest overlap at the last force evaluation (in d_p) and the pair's particle ids.
-  double max_overlap() const { return max_overlap_; }
+  // Largest overlap (pairs and walls) at the last force evaluation, in d_p (0 with the
+  // guard off).
+  double max_overlap() const { return std::max(max_overlap_, max_wall_overlap_); }
 
   // Particles were appended to particles() (or their positions reset): they join the
   // neighbour list at the next step, with no contact history.
@@ -128,7 +133,7 @@ class Simulation {
   void compute_forces(bool update_history);
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
-  template <ContactLaw Law, bool Record>
+  template <ContactLaw Law, bool Record, bool Guard>
   void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx, double* __restrict fy,
                  double* __restrict fz, double* __restrict tx, double* __restrict ty,
                  double* __restrict tz, bool update_history, double& max_ov,
@@ -154,6 +159,8 @@ class Simulation {
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
   std::vector<std::int32_t> thread_max_pair_;        // and its pair
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
+  std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
+  std::vector<std::int32_t> wall_max_particle_;      // and its particle
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;
@@ -161,6 +168,8 @@ class Simulation {
   double time_ = 0.0;
   double max_overlap_ = 0.0;
   std::int32_t max_overlap_pair_ = -1;
+  double max_wall_overlap_ = 0.0;
+  std::int32_t max_wall_particle_ = -1, max_wall_ = -1;
   bool force_rebuild_ = true;
   bool record_ = false;
   bool setup_done_ = false;

@@ -1,8 +1,13 @@
 #include "ensemble/hdf5_file.hpp"
 
+#include <fcntl.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <type_traits>
 
@@ -183,12 +188,19 @@ std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::stri
   if (cols > 1 && (s.rank != 2 || s.cols != cols))
     throw Error(where + ": expected " + std::to_string(cols) + " columns, found shape " +
                 std::to_string(s.rows) + " x " + std::to_string(s.cols));
-  // guard against absurd sizes from a damaged header before allocating
+  // guard against absurd sizes from a damaged or foreign header before allocating:
+  // forceline never compresses, so the values must fit in the file
   const hsize_t storage = H5Dget_storage_size(set.get());
   const double bytes = static_cast<double>(s.rows) * static_cast<double>(s.cols) * sizeof(T);
-  if (bytes > 64.0 * 1024 * 1024 * 1024)
+  hsize_t file_bytes = 0;
+  {
+    Handle file(H5Iget_file_id(set.get()));
+    if (!file.valid() || H5Fget_filesize(file.get(), &file_bytes) < 0)
+      fail(where, "cannot read the file size");
+  }
+  if (bytes > static_cast<double>(file_bytes) || bytes > 64.0 * 1024 * 1024 * 1024)
     throw Error(where + ": implausible size " + std::to_string(s.rows) + " x " +
-                std::to_string(s.cols));
+                std::to_string(s.cols) + " for a file of " + std::to_string(file_bytes) + " bytes");
   std::vector<T> v(s.rows * s.cols);
   if (!v.empty()) {
     if (storage == 0) throw Error(where + ": the dataset has no stored data");
@@ -424,6 +436,12 @@ bool Group::has_attribute(const std::string& name) const {
   return e > 0;
 }
 
+void Group::remove_attribute(const std::string& name) {
+  quiet();
+  if (H5Adelete(h_.get(), name.c_str()) < 0)
+    fail(where(""), "cannot remove attribute '" + name + "'");
+}
+
 std::string Group::string_attribute(const std::string& name) const {
   Handle a = open_attribute(h_.get(), where(""), name);
   Handle type(H5Aget_type(a.get()));
@@ -461,12 +479,68 @@ std::uint64_t Group::unsigned_attribute(const std::string& name) const {
 
 // ---- File --------------------------------------------------------------------------------
 
-File::File(Handle h, std::string path)
-    : file_(std::move(h)), path_(std::move(path)), root_([&] {
+File::File(Handle h, std::string path, std::unique_ptr<Image> image)
+    : image_(std::move(image)), file_(std::move(h)), path_(std::move(path)), root_([&] {
         Handle g(H5Gopen2(file_.get(), "/", H5P_DEFAULT));
         if (!g.valid()) fail(path_, "cannot open the root group");
         return Group(std::move(g), path_, "/");
       }()) {}
+
+File::Image::~Image() {
+  std::free(data);
+}
+
+namespace {
+
+// The core driver's buffer through these callbacks: at close HDF5 "frees" the final image,
+// complete with its superblock, and File keeps it to write it out. (H5Fget_file_image on
+// a file open for writing gives a corrupt image in HDF5 1.10.8.)
+void* image_malloc(std::size_t size, H5FD_file_image_op_t, void* udata) {
+  void* p = std::malloc(size);
+  if (p) static_cast<File::Image*>(udata)->size = size;
+  return p;
+}
+void* image_memcpy(void* dest, const void* src, std::size_t size, H5FD_file_image_op_t, void*) {
+  return std::memcpy(dest, src, size);
+}
+void* image_realloc(void* ptr, std::size_t size, H5FD_file_image_op_t, void* udata) {
+  void* p = std::realloc(ptr, size);
+  if (p) static_cast<File::Image*>(udata)->size = size;
+  return p;
+}
+herr_t image_free(void* ptr, H5FD_file_image_op_t op, void* udata) {
+  auto* image = static_cast<File::Image*>(udata);
+  if (op == H5FD_FILE_IMAGE_OP_FILE_CLOSE && ptr) {
+    // the last close is the file's (H5Fcreate may first open and close an old file of
+    // that name); File writes it, then frees it
+    std::free(image->data);
+    image->data = static_cast<char*>(ptr);
+    return 0;
+  }
+  std::free(ptr);
+  return 0;
+}
+void* image_udata_copy(void* udata) {
+  return udata;  // one Image per file, owned by File
+}
+herr_t image_udata_free(void*) {
+  return 0;
+}
+
+// The end of the file from its superblock (versions 2 and 3: 8-byte addresses, the end of
+// file address at byte 28).
+std::size_t image_end(const File::Image& image, const std::string& path) {
+  static const char signature[8] = {'\211', 'H', 'D', 'F', '\r', '\n', '\032', '\n'};
+  if (!image.data || image.size < 36 || std::memcmp(image.data, signature, 8) != 0 ||
+      image.data[8] < 2 || image.data[9] != 8)
+    throw Error(path + ": HDF5 gave no complete file image to write");
+  std::uint64_t end = 0;
+  for (int b = 7; b >= 0; --b) end = end << 8 | static_cast<unsigned char>(image.data[28 + b]);
+  if (end == 0 || end > image.size) throw Error(path + ": HDF5 gave an inconsistent file image");
+  return static_cast<std::size_t>(end);
+}
+
+}  // namespace
 
 File File::create(const std::string& path) {
   quiet();
@@ -475,9 +549,17 @@ File File::create(const std::string& path) {
   // (attributes included) is detected as well as damaged payloads
   H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
+  // in memory, growing by 1 MiB, no backing store: close() writes the image
+  auto image = std::make_unique<Image>();
+  H5FD_file_image_callbacks_t callbacks = {image_malloc, image_memcpy,     image_realloc,
+                                           image_free,   image_udata_copy, image_udata_free,
+                                           image.get()};
+  if (H5Pset_fapl_core(fapl.get(), 1 << 20, 0) < 0 ||
+      H5Pset_file_image_callbacks(fapl.get(), &callbacks) < 0)
+    fail(path, "cannot set up the file in memory");
   Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
   if (!f.valid()) fail(path, "cannot create the file");
-  return File(std::move(f), path);
+  return File(std::move(f), path, std::move(image));
 }
 
 File File::open(const std::string& path, bool writable) {
@@ -494,16 +576,51 @@ File File::open(const std::string& path, bool writable) {
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   Handle f(H5Fopen(path.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get()));
   if (!f.valid()) fail(path, "cannot open the HDF5 file (truncated or damaged)");
-  return File(std::move(f), path);
+  return File(std::move(f), path, nullptr);
 }
 
-void File::close() {
+namespace {
+
+// Writes `size` bytes to a new file at `path` (truncating), every error checked;
+// `halfway` runs with half of them written.
+void write_file(const std::string& path, const char* bytes, std::size_t size,
+                const std::function<void()>& halfway) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(path + ": cannot create the file: " + std::strerror(errno));
+  std::size_t done = 0;
+  auto put = [&](std::size_t upto) {
+    while (done < upto) {
+      const ssize_t w = ::write(fd, bytes + done, upto - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        const int err = w < 0 ? errno : ENOSPC;
+        ::close(fd);
+        throw Error(path + ": cannot write the file (" + std::to_string(done) + " of " +
+                    std::to_string(size) + " bytes written): " + std::strerror(err));
+      }
+      done += static_cast<std::size_t>(w);
+    }
+  };
+  put(size / 2);
+  if (halfway) halfway();
+  put(size);
+  if (::close(fd) != 0)
+    throw Error(path + ": cannot write the file (at close): " + std::strerror(errno));
+}
+
+}  // namespace
+
+void File::close(const std::function<void()>& halfway) {
   if (!file_.valid()) return;
   quiet();
   root_ = Group(Handle(), path_, "/");
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) fail(path_, "cannot flush the file");
   Handle h = std::move(file_);
   if (H5Fclose(h.release()) < 0) fail(path_, "cannot close the file");
+  if (image_) {
+    write_file(path_, image_->data, image_end(*image_, path_), halfway);
+    image_.reset();
+  }
 }
 
 File::~File() = default;

@@ -6,6 +6,8 @@
 // h5::Error naming the file, the object and what went wrong (HDF5's own error printing is
 // off; its innermost messages are appended). HDF5 stays out of this header.
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -92,6 +94,7 @@ class Group {
     set_attribute(name, static_cast<std::int64_t>(value ? 1 : 0));
   }
   bool has_attribute(const std::string& name) const;
+  void remove_attribute(const std::string& name);  // for tools and tests that edit files
   std::string string_attribute(const std::string& name) const;
   double number_attribute(const std::string& name) const;
   std::int64_t integer_attribute(const std::string& name) const;
@@ -106,7 +109,10 @@ class Group {
 
 class File {
  public:
-  // Creates (truncating) a file for writing.
+  // Creates a file for writing. It is built in memory (HDF5's core driver) and written to
+  // `path` by close() with plain checked writes: a full disk or a file size limit is then
+  // an Error naming the file and the reason (ENOSPC, EFBIG), and never leaves HDF5 holding
+  // a file it cannot close (libhdf5 1.10 crashes at exit on such a file).
   static File create(const std::string& path);
   // Opens an existing file (read-only unless `writable`: for tools and tests that edit
   // files); a missing, truncated or non-HDF5 file throws.
@@ -115,14 +121,24 @@ class File {
   Group& root() { return root_; }
   const Group& root() const { return root_; }
   const std::string& path() const { return path_; }
-  // Flushes and closes, throwing if HDF5 cannot (the destructor closes silently).
-  void close();
+  // Flushes and closes, throwing if HDF5 cannot (the destructor closes silently, and a
+  // created file that is not closed is never written). For a created file, `halfway` (a
+  // test hook) is called with half of its bytes on disk.
+  void close(const std::function<void()>& halfway = {});
   ~File();
   File(File&&) noexcept = default;
   File& operator=(File&&) noexcept = default;
 
+  // The memory of a created file, handed over by HDF5 when it closes the file.
+  struct Image {
+    char* data = nullptr;
+    std::size_t size = 0;  // bytes allocated (the file's end is in its superblock)
+    ~Image();
+  };
+
  private:
-  File(Handle h, std::string path);
+  File(Handle h, std::string path, std::unique_ptr<Image> image);
+  std::unique_ptr<Image> image_;  // created files only; outlives file_ (declared first)
   Handle file_;
   std::string path_;
   Group root_;

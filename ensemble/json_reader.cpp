@@ -1,6 +1,7 @@
 #include "ensemble/json_reader.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -14,6 +15,9 @@ std::string type_name(const nlohmann::json& v) {
 }  // namespace
 
 nlohmann::json load_json_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a JSON file");
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open file");
   std::stringstream ss;
@@ -34,6 +38,10 @@ nlohmann::json load_json_file(const std::string& path) {
     }
     throw ConfigError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
                       ": JSON syntax error: " + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. a number too large even for an integer (1e999 is an out_of_range, not a syntax
+    // error, to nlohmann::json)
+    throw ConfigError(path + ": not valid JSON: " + e.what());
   }
 }
 

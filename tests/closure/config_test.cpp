@@ -107,7 +107,7 @@ TEST_CASE("tables: bilinear interpolation, clamped, and scaled by R_z") {
   CHECK(f(Variables{3, 0, 90, 6, 1}) == doctest::Approx(1.0));  // s = 3/6
 }
 
-TEST_CASE("outputs: HDF5 and CSV written whole, no temporaries left; comparison by arrays") {
+TEST_CASE("outputs: HDF5 and CSV written whole, no temporaries left, comparison by arrays") {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(FORCELINE_BINARY_DIR) / "test_closure_out";
   fs::remove_all(dir);

@@ -224,6 +224,9 @@ TEST_CASE("grains in the peripheral tube flow out under the rising rim, none thr
   tube.zhi = 30.0;
   tube.mu = 0.5;
   cfg.walls = {floor, tube};
+  // the lattice's corner grains start up to 0.15 d_p into the tube: past the blow-up
+  // guard's default 0.1 (they are pushed in during the settling)
+  cfg.max_overlap = 0.2;
   core::Particles p = test::lattice_cluster(5, 5, 8, 1.25, 0.0, 4, {-3.125, -3.125, 0.2});
   core::Simulation sim(cfg, p);
   sim.run(20000);  // settle inside the tube

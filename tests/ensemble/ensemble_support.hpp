@@ -3,6 +3,7 @@
 // half a second, bitwise comparison of state files, and running the forceline binary.
 #include <doctest/doctest.h>
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -100,8 +101,16 @@ inline std::string forceline_binary() {
   return std::string(FORCELINE_BINARY_DIR) + "/apps/forceline";
 }
 
+// What a child gets besides its arguments: environment variables ("NAME=VALUE") and a
+// file size limit in bytes (RLIMIT_FSIZE, as `ulimit -f`; < 0: none).
+struct SpawnExtra {
+  std::vector<std::string> env;
+  long long file_size_limit = -1;
+};
+
 // Starts `forceline ARGS...` with stdout and stderr appended to `log`.
-inline pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+inline pid_t spawn(const std::vector<std::string>& args, const std::string& log,
+                   const SpawnExtra& extra = {}) {
   const std::string bin = forceline_binary();
   std::vector<std::string> all{bin};
   all.insert(all.end(), args.begin(), args.end());
@@ -115,6 +124,12 @@ inline pid_t spawn(const std::vector<std::string>& args, const std::string& log)
       dup2(fd, 1);
       dup2(fd, 2);
     }
+    for (const auto& e : extra.env) putenv(const_cast<char*>(e.c_str()));
+    if (extra.file_size_limit >= 0) {
+      const rlimit lim{static_cast<rlim_t>(extra.file_size_limit),
+                       static_cast<rlim_t>(extra.file_size_limit)};
+      setrlimit(RLIMIT_FSIZE, &lim);
+    }
     execv(bin.c_str(), argv.data());
     _exit(127);
   }
@@ -126,6 +141,12 @@ inline int wait_exit(pid_t pid) {
   int st = 0;
   waitpid(pid, &st, 0);
   return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+// Runs `forceline ARGS...` to the end; its exit status (stdout and stderr into `log`).
+inline int run_forceline(const std::vector<std::string>& args, const std::string& log,
+                         const SpawnExtra& extra = {}) {
+  return wait_exit(spawn(args, log, extra));
 }
 
 inline std::string read_text(const std::string& path) {

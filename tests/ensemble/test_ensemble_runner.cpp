@@ -5,8 +5,10 @@
 // states are never overwritten.
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <random>
 #include <set>
 #include <thread>
@@ -425,4 +427,194 @@ TEST_CASE("two threads per realisation: interrupted and resumed bitwise, another
   CHECK(rep.not_static == 1);
   CHECK(c.depositor.inserted < test::kTinyCount);
   test::check_same_state(state_of(base + "/straight", 0), state_of(out, 0));
+}
+
+namespace {
+
+// Polls `log` until it holds `text` (true) or `pid` has exited or 120 s have passed.
+bool wait_for_line(pid_t pid, const std::string& log, const std::string& text) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+    if (contains(test::read_text(log), text)) return true;
+    if (waitpid(pid, nullptr, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
+}
+
+std::vector<std::string> temporaries(const std::string& out) {
+  std::vector<std::string> t;
+  if (!fs::exists(out)) return t;
+  for (const auto& f : fs::recursive_directory_iterator(out))
+    if (f.path().filename().string().find(".tmp.") != std::string::npos)
+      t.push_back(f.path().string());
+  return t;
+}
+
+std::vector<std::string> run_args(const std::string& exp, const std::string& out, int n) {
+  return {"run",
+          exp,
+          "--out",
+          out,
+          "--realisations",
+          std::to_string(n),
+          "--threads",
+          "1",
+          "--checkpoint-every",
+          "0.25",
+          "--log"};
+}
+
+// Starts the run with the write hook FORCELINE_TEST_PAUSE_WRITE=spec, waits until it stops
+// inside that write and SIGKILLs it there.
+void kill_inside_write(const std::vector<std::string>& args, const std::string& log,
+                       const std::string& spec) {
+  const pid_t pid = test::spawn(args, log, {{"FORCELINE_TEST_PAUSE_WRITE=" + spec}});
+  const std::string stage = spec.substr(0, spec.find(':'));
+  const bool paused = wait_for_line(pid, log, "test pause at '" + stage + "'");
+  kill(pid, SIGKILL);
+  const int rc = test::wait_exit(pid);
+  INFO(test::read_text(log));
+  REQUIRE(paused);
+  CHECK(rc == 128 + SIGKILL);
+}
+
+}  // namespace
+
+TEST_CASE(
+    "SIGKILL inside a checkpoint or state write, at every stage: the last good checkpoint is "
+    "kept, finished states are untouched, the resumed run is bitwise identical") {
+  const std::string base = test::scratch("ens_kill_in_write");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  struct Scenario {
+    const char* spec;  // STAGE:NAME:N of the write hook
+    int realisations;
+    bool checkpoint_left;  // a checkpoint.h5 must be on disk after the kill
+    bool temporary_left;   // and the half-done temporary beside it
+  };
+  const Scenario scenarios[] = {
+      {"fill:checkpoint.h5:1", 1, false, true},  // the first checkpoint: nothing to keep
+      {"fill:checkpoint.h5:3", 1, true, true},   // the second is kept
+      {"rename:checkpoint.h5:3", 1, true, true},
+      {"renamed:checkpoint.h5:3", 1, true, false},  // the third is in place
+      {"fill:state.h5:1", 1, true, true},           // the final state half written
+      {"rename:state.h5:2", 2, true, true},         // realisation 0 finished before
+  };
+  double kept_time[2] = {-1, -1};  // checkpoint times left by fill:3 and renamed:3
+  for (const auto& sc : scenarios) {
+    INFO(sc.spec);
+    std::string name = sc.spec;
+    std::replace(name.begin(), name.end(), ':', '_');
+    const std::string out = base + "/" + name;
+    const std::string log = out + ".log";
+    kill_inside_write(run_args(exp, out, sc.realisations), log, sc.spec);
+    const std::int64_t k = sc.realisations - 1;  // the realisation killed mid-write
+    const std::string ckpt = checkpoint_of(out, k);
+    CHECK(fs::exists(ckpt) == sc.checkpoint_left);
+    if (sc.checkpoint_left) {
+      const auto c = ensemble::read_checkpoint(ckpt);  // whole and valid
+      if (std::string(sc.spec) == "fill:checkpoint.h5:3") kept_time[0] = c.dynamic.time;
+      if (std::string(sc.spec) == "renamed:checkpoint.h5:3") kept_time[1] = c.dynamic.time;
+    }
+    CHECK(temporaries(out).size() == (sc.temporary_left ? 1u : 0u));
+    CHECK(!fs::exists(state_of(out, k)));
+    std::string finished;
+    if (k > 0) finished = test::read_text(state_of(out, 0));
+    // the same command again, no hook: it cleans up and resumes
+    const int rc = test::run_forceline(run_args(exp, out, sc.realisations), log);
+    const std::string l = test::read_text(log);
+    INFO(l);
+    CHECK(rc == 0);
+    CHECK(contains(l, sc.checkpoint_left ? "resumed from checkpoint" : "started from scratch"));
+    for (std::int64_t q = 0; q < sc.realisations; ++q)
+      test::check_same_state(state_of(reference(), q), state_of(out, q));
+    if (k > 0) CHECK(test::read_text(state_of(out, 0)) == finished);  // not rewritten
+    CHECK(temporaries(out).empty());
+    CHECK(!fs::exists(ckpt));
+  }
+  // the write killed before its rename left the older checkpoint, the one after it the newer
+  CHECK(kept_time[0] > 0);
+  CHECK(kept_time[0] < kept_time[1]);
+}
+
+namespace {
+
+// Runs until the second checkpoint is in place and kills the run there: a good checkpoint
+// to fall back on. Returns its bytes.
+std::string good_checkpoint(const std::string& exp, const std::string& out,
+                            const std::string& log) {
+  kill_inside_write(run_args(exp, out, 1), log, "renamed:checkpoint.h5:2");
+  REQUIRE_NOTHROW(ensemble::read_checkpoint(checkpoint_of(out, 0)));
+  return test::read_text(checkpoint_of(out, 0));
+}
+
+// The failed run's report, the checkpoint untouched, no temporary left; then the run
+// resumed with room again is bitwise the reference.
+void check_full_disk_run(const std::string& exp, const std::string& out, const std::string& log,
+                         int rc, const std::string& reason, const std::string& kept,
+                         const std::function<void()>& make_room) {
+  const std::string l = test::read_text(log);
+  INFO(l);
+  CHECK(rc == 1);
+  CHECK(contains(l, "realisation 0 failed: run failed: "));
+  CHECK(contains(l, "checkpoint.h5"));
+  CHECK(contains(l, "cannot write the file"));
+  CHECK(contains(l, reason));
+  CHECK(contains(l,
+                 "bytes free on its file system; the previous checkpoint.h5, if any, is "
+                 "untouched]"));
+  CHECK(contains(l, "(the last checkpoint is kept)"));
+  CHECK(test::read_text(checkpoint_of(out, 0)) == kept);
+  CHECK(temporaries(out).empty());
+  CHECK(!fs::exists(state_of(out, 0)));
+  make_room();
+  CHECK(test::run_forceline(run_args(exp, out, 1), log) == 0);
+  CHECK(contains(test::read_text(log), "resumed from checkpoint"));
+  test::check_same_state(state_of(reference(), 0), state_of(out, 0));
+}
+
+}  // namespace
+
+TEST_CASE("past a file size limit (ulimit -f) a checkpoint write fails cleanly and resumes") {
+  const std::string base = test::scratch("ens_fsize");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  const std::string out = base + "/out", log = base + "/run.log";
+  const std::string kept = good_checkpoint(exp, out, log);
+  // half a checkpoint: the next one cannot be written (EFBIG, SIGXFSZ ignored), while the
+  // small text files of the run (ensemble.json, the log) still can
+  test::SpawnExtra limit;
+  limit.file_size_limit = static_cast<long long>(kept.size() / 2);
+  const int rc = test::run_forceline(run_args(exp, out, 1), log, limit);
+  check_full_disk_run(exp, out, log, rc, std::strerror(EFBIG), kept, [] {});
+}
+
+TEST_CASE("on a full disk (a small tmpfs) a checkpoint write fails cleanly and resumes") {
+  const std::string base = test::scratch("ens_disk_full");
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  const std::string disk = base + "/disk";
+  fs::create_directories(disk);
+  if (std::system(("mount -t tmpfs -o size=4m tmpfs '" + disk + "' 2> /dev/null").c_str()) != 0) {
+    MESSAGE(
+        "SKIPPED: cannot mount a tmpfs here (needs root and CAP_SYS_ADMIN); the file size "
+        "limit test covers the same path");
+    return;
+  }
+  struct Unmount {
+    std::string path;
+    ~Unmount() { std::system(("umount '" + path + "'").c_str()); }
+  } unmount{disk};
+  const std::string out = disk + "/out", log = base + "/run.log";
+  const std::string kept = good_checkpoint(exp, out, log);
+  // fill the file system, leaving half a checkpoint of room
+  const std::string filler = disk + "/filler";
+  {
+    const auto room = fs::space(disk).available;
+    REQUIRE(room > kept.size());
+    std::ofstream f(filler, std::ios::binary);
+    const std::string block(4096, 'x');
+    for (std::uintmax_t w = 0; w + block.size() + kept.size() / 2 < room; w += block.size())
+      f << block;
+  }
+  const int rc = test::run_forceline(run_args(exp, out, 1), log);
+  check_full_disk_run(exp, out, log, rc, std::strerror(ENOSPC), kept, [&] { fs::remove(filler); });
 }

@@ -2,9 +2,11 @@
 // and the key path; a tiny experiment runs to its static state.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 
 #include "ensemble/experiment.hpp"
 
@@ -148,6 +150,66 @@ TEST_CASE("malformed experiments are rejected with file and key path") {
          j["contact"] = {{"mu", -1}};
        },
        "/contact/mu: must be >= 0"},
+      // JSON text cannot hold NaN or infinity (1e999 is a syntax error to nlohmann::json),
+      // but a caller may hand over any json value
+      {"infinite time step", [](json& j) { j["dt"] = std::numeric_limits<double>::infinity(); },
+       "/dt: must be finite"},
+      {"NaN solid fraction", [](json& j) { j["deposition"]["solid_fraction"] = std::nan(""); },
+       "/deposition/solid_fraction: must be finite"},
+      {"not an object",
+       [](json& j) {
+         j = json::array({1, 2});
+       },
+       "exp.json: /: expected an object, got array"},
+      {"gravity of two components",
+       [](json& j) {
+         j["gravity"] = {0, -1};
+       },
+       "/gravity: expected 3 numbers, got 2"},
+      {"zero threads", [](json& j) { j["threads"] = 0; }, "/threads: must be >= 1"},
+      {"zero overlap guard", [](json& j) { j["max_overlap"] = 0; }, "/max_overlap: must be > 0"},
+      {"box of zero width", [](json& j) { j["box"]["hi"][0] = -10; },
+       "/box/hi: hi must exceed lo on every axis (axis x)"},
+      {"periodic flag not a boolean",
+       [](json& j) {
+         j["box"]["periodic"] = {1, false, false};
+       },
+       "/box/periodic/0: expected true or false"},
+      {"cylinder upside down",
+       [](json& j) {
+         j["walls"] = json::parse(R"([{"type": "cylinder", "radius": 5, "zlo": 3, "zhi": 1}])");
+       },
+       "/walls/0/zhi: must exceed zlo"},
+      {"zero smallest diameter",
+       [](json& j) {
+         j["deposition"]["diameter"] = {0, 1};
+       },
+       "/deposition/diameter: expected [dmin, dmax] with 0 < dmin <= dmax"},
+      {"fractional count", [](json& j) { j["deposition"]["count"] = 10.5; },
+       "/deposition/count: expected an integer, got number"},
+      {"negative level-off growth",
+       [](json& j) {
+         j["deposition"]["level_off"] = {{"window", 1}, {"growth", -0.1}};
+       },
+       "/deposition/level_off/growth: must be > 0"},
+      {"negative time limit", [](json& j) { j["stop"]["max_time"] = -5; },
+       "/stop/max_time: must be > 0"},
+      {"snapshots both ways",
+       [](json& j) {
+         j["snapshots"] = {{"every", 1}, {"times", {1, 2}}};
+       },
+       "/snapshots: give either 'every' or 'times'"},
+      {"snapshot times decreasing",
+       [](json& j) {
+         j["snapshots"] = {{"times", {2, 1}}};
+       },
+       "/snapshots/times: times must be >= 0 and increasing"},
+      {"lift of a plane wall",
+       [](json& j) {
+         j["walls"] = json::parse(R"([{"name": "gate", "axis": "x", "position": 5}])");
+         j["stages"] = json::parse(R"([{"lift": {"wall": "gate"}}])");
+       },
+       "/stages/0/lift/wall: no cylinder wall named 'gate'"},
   };
   for (const auto& c : cases) {
     json j = tiny_pile();
@@ -155,7 +217,7 @@ TEST_CASE("malformed experiments are rejected with file and key path") {
     const std::string m = error_of(j);
     CHECK_MESSAGE(m.find(c.expect) != std::string::npos, c.what << ": got '" << m << "'");
   }
-  CHECK(sizeof(cases) / sizeof(cases[0]) >= 20);
+  CHECK(sizeof(cases) / sizeof(cases[0]) >= 45);
 }
 
 TEST_CASE("a JSON syntax error names the file, line and column") {

@@ -3,6 +3,7 @@
 // reads a state with nothing but the schema of docs/FORMATS.md.
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
@@ -163,136 +164,317 @@ TEST_CASE("a state round-trips through HDF5 with its contact network, walls and 
   CHECK(contains(x, "Name=\"radius\""));
 }
 
+namespace {
+
+// Debian's python3 has h5py; a pyenv python3 earlier on PATH may not: try both. Empty when
+// neither imports it (FORCELINE_REQUIRE_H5PY=1, set by CI, makes that a failure).
+std::string python_with_h5py() {
+  for (const char* py : {"python3", "/usr/bin/python3"})
+    if (std::system((std::string(py) + " -c 'import h5py' > /dev/null 2>&1").c_str()) == 0)
+      return py;
+  const char* req = std::getenv("FORCELINE_REQUIRE_H5PY");
+  if (req && std::string(req) == "1")
+    FAIL("h5py is required (FORCELINE_REQUIRE_H5PY=1) but cannot be imported");
+  MESSAGE(
+      "SKIPPED: h5py not installed (python3-h5py); set FORCELINE_REQUIRE_H5PY=1 to make this a "
+      "failure");
+  return "";
+}
+
+// Runs a Python script with h5py on `args`; false (and a message) when it fails.
+bool run_h5py(const std::string& python, const std::string& script, const std::string& args) {
+  const std::string path = fs::path(args.substr(0, args.find(' '))).parent_path() / "with_h5py.py";
+  std::ofstream(path) << script;
+  const std::string log = path + ".log";
+  const int rc = std::system((python + " " + path + " " + args + " > " + log + " 2>&1").c_str());
+  INFO(test::read_text(log));
+  CHECK(rc == 0);
+  return rc == 0;
+}
+
+// Replaces dataset `name` of `group` by `values` (a damaged or foreign layout).
+template <class T>
+void replace_dataset(const std::string& file, const std::string& group, const std::string& name,
+                     const std::vector<T>& values, std::size_t cols = 1) {
+  auto f = ensemble::h5::File::open(file, true);
+  auto g = f.root().group(group);
+  g.remove(name);
+  g.write(name, values, cols);
+  f.close();
+}
+
+enum class Kind { state, checkpoint };
+
+// A damage done to a copy of a good file and what the reader must say about it: every
+// fragment, with "@" standing for the damaged file's path.
+struct Damage {
+  const char* what;
+  std::function<bool(const std::string& bad, Kind kind, std::size_t n)> apply;  // false: skip
+  std::vector<std::string> expect;
+  std::optional<Kind> only = std::nullopt;
+};
+
+std::string expand(const std::string& fragment, const std::string& path) {
+  const auto at = fragment.find('@');
+  return at == std::string::npos ? fragment
+                                 : fragment.substr(0, at) + path + fragment.substr(at + 1);
+}
+
+void set_root_attribute(const std::string& file, const std::string& name, std::int64_t v) {
+  auto f = ensemble::h5::File::open(file, true);
+  f.root().set_attribute(name, v);
+  f.close();
+}
+
+}  // namespace
+
 TEST_CASE(
-    "damaged, truncated, foreign and newer files are rejected naming the file and the problem") {
+    "damaged, truncated, foreign and newer states and checkpoints are rejected naming the file "
+    "and the problem") {
   Tiny t;
   const std::string dir = test::scratch("state_damage");
+  const std::string python = python_with_h5py();
   const auto s = tiny_state(t.e);
-  const std::string good = dir + "/state.h5";
-  ensemble::write_state(good, s);
-  const auto size = fs::file_size(good);
+  // a checkpoint mid-deposition (the 60th check point), with a neighbour list
+  ensemble::RealisationRunner r(t.e, 1);
+  int checks = 0;
+  r.run([&](const ensemble::RealisationRunner& run) {
+    if (++checks < 60) return true;
+    ensemble::Provenance p;
+    p.experiment = t.e.source;
+    p.seed = run.seed();
+    p.realisation = 1;
+    ensemble::write_checkpoint(dir + "/checkpoint.h5", ensemble::make_checkpoint(run, p, 0.5));
+    return false;
+  });
+  ensemble::write_state(dir + "/state.h5", s);
+  const std::string good[2] = {dir + "/state.h5", dir + "/checkpoint.h5"};
+  REQUIRE_NOTHROW(ensemble::read_checkpoint(good[1]));
+  REQUIRE(!ensemble::read_checkpoint(good[1]).dynamic.rows.j.empty());
 
-  SUBCASE("a flipped byte in a dataset's payload fails the Fletcher32 checksum") {
-    const std::string bad = dir + "/flipped.h5";
-    fs::copy_file(good, bad);
-    flip_byte(bad, payload_offset(bad, "particles", "vz"));
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    MESSAGE(m);
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "/particles/vz"));
-    CHECK(contains(m, "checksum"));
-    // the header alone is intact: what a summary reads still works
-    CHECK(error_of([&] { ensemble::read_state_header(bad); }).empty());
-  }
-  SUBCASE("a flipped byte in the metadata (an attribute) fails the header checksum") {
-    const std::string bad = dir + "/flipped_meta.h5";
-    fs::copy_file(good, bad);
-    const std::string bytes = test::read_text(bad);
-    const auto at = bytes.find("tiny_box");  // inside the experiment attribute
-    REQUIRE(at != std::string::npos);
-    flip_byte(bad, at + 2);
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    MESSAGE(m);
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "checksum"));
-  }
-  SUBCASE("a truncated file") {
-    const std::string bad = dir + "/truncated.h5";
-    fs::copy_file(good, bad);
-    fs::resize_file(bad, size / 2);
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    MESSAGE(m);
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "truncated"));
-  }
-  SUBCASE("a file that is not HDF5 at all") {
-    const std::string bad = dir + "/text.h5";
-    std::ofstream(bad) << "x y z\n1 2 3\n";
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "not a readable HDF5 file"));
-    CHECK(contains(error_of([&] { ensemble::read_state(dir + "/missing.h5"); }), "missing"));
-  }
-  SUBCASE("an HDF5 file from another program") {
-    const std::string bad = dir + "/foreign.h5";
-    {
-      auto f = ensemble::h5::File::create(bad);
-      f.root().write("data", std::vector<double>{1, 2, 3});
-      f.close();
+  // h5py rewrites the file in its own layout (its default format: no metadata checksums,
+  // contiguous datasets without Fletcher32) with /particles/x as float32
+  const std::string h5py_copy = R"(import sys, h5py
+src, dst = h5py.File(sys.argv[1], 'r'), h5py.File(sys.argv[2], 'w')
+def attrs(a, b):
+    for k, v in a.attrs.items():
+        b.attrs[k] = v
+def copy(a, b):
+    attrs(a, b)
+    for name, obj in a.items():
+        if isinstance(obj, h5py.Group):
+            copy(obj, b.create_group(name))
+        else:
+            data = obj[()]
+            if obj.name == '/particles/x':
+                data = data.astype('f4')
+            attrs(obj, b.create_dataset(name, data=data))
+copy(src, dst)
+)";
+  const Damage damages[] = {
+      {"a flipped byte in a dataset's payload (Fletcher32)",
+       [](const std::string& bad, Kind, std::size_t) {
+         flip_byte(bad, payload_offset(bad, "particles", "vz"));
+         return true;
+       },
+       {"@: /particles/vz", "checksum"}},
+      {"a flipped byte in an attribute (object header checksum)",
+       [](const std::string& bad, Kind, std::size_t) {
+         const std::string bytes = test::read_text(bad);
+         const auto at = bytes.find("tiny_box");  // inside the experiment attribute
+         REQUIRE(at != std::string::npos);
+         flip_byte(bad, at + 2);
+         return true;
+       },
+       {"@", "checksum"}},
+      {"truncated to half",
+       [](const std::string& bad, Kind, std::size_t) {
+         fs::resize_file(bad, fs::file_size(bad) / 2);
+         return true;
+       },
+       {"@", "truncated"}},
+      {"the last byte missing",
+       [](const std::string& bad, Kind, std::size_t) {
+         fs::resize_file(bad, fs::file_size(bad) - 1);
+         return true;
+       },
+       {"@", "truncated"}},
+      {"only the superblock left",
+       [](const std::string& bad, Kind, std::size_t) {
+         fs::resize_file(bad, 96);
+         return true;
+       },
+       {"@: "}},
+      {"an empty file",
+       [](const std::string& bad, Kind, std::size_t) {
+         fs::resize_file(bad, 0);
+         return true;
+       },
+       {"@: not a readable HDF5 file"}},
+      {"a text file",
+       [](const std::string& bad, Kind, std::size_t) {
+         std::ofstream(bad, std::ios::trunc) << "x y z\n1 2 3\n";
+         return true;
+       },
+       {"@: not a readable HDF5 file (truncated, damaged or of another format)"}},
+      {"a missing file",
+       [](const std::string& bad, Kind, std::size_t) {
+         fs::remove(bad);
+         return true;
+       },
+       {"@: cannot open the file (missing or unreadable)"}},
+      {"an HDF5 file from another program",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::create(bad);
+         f.root().write("data", std::vector<double>{1, 2, 3});
+         f.close();
+         return true;
+       },
+       {"@: not a forceline file (no 'format' attribute"}},
+      {"h5py's layout, /particles/x as float32",
+       [&](const std::string& bad, Kind, std::size_t) {
+         if (python.empty()) return false;
+         const std::string src = bad + ".src";
+         fs::rename(bad, src);
+         return run_h5py(python, h5py_copy, src + " " + bad);
+       },
+       {"@: /particles/x: expected float64 elements"}},
+      {"/particles a dataset, not a group",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         f.root().remove("particles");
+         f.root().write("particles", std::vector<double>{1, 2, 3});
+         f.close();
+         return true;
+       },
+       {"@: /particles: cannot open the group (not a group"}},
+      {"/particles/x a table, not a column",
+       [](const std::string& bad, Kind, std::size_t n) {
+         replace_dataset(bad, "particles", "x", std::vector<double>(2 * n, 0.0), 2);
+         return true;
+       },
+       {"@: /particles/x: expected a 1-D dataset"}},
+      {"the other kind of forceline file",
+       [&](const std::string& bad, Kind kind, std::size_t) {
+         fs::copy_file(good[kind == Kind::state ? 1 : 0], bad,
+                       fs::copy_options::overwrite_existing);
+         return true;
+       },
+       {"@: is a 'forceline-"}},
+      {"a newer schema version",
+       [](const std::string& bad, Kind, std::size_t) {
+         set_root_attribute(bad, "schema_version", ensemble::kSchemaVersion + 1);
+         return true;
+       },
+       {"@: schema version " + std::to_string(ensemble::kSchemaVersion + 1) +
+        " is newer than this forceline's"}},
+      {"schema version 0",
+       [](const std::string& bad, Kind, std::size_t) {
+         set_root_attribute(bad, "schema_version", 0);
+         return true;
+       },
+       {"@: invalid schema version 0"}},
+      {"a missing dataset",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         f.root().group("particles").remove("wy");
+         f.close();
+         return true;
+       },
+       {"@: /particles/wy: missing dataset"}},
+      {"a missing group",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         f.root().remove("walls");
+         f.close();
+         return true;
+       },
+       {"@: /walls: missing group"}},
+      {"a missing attribute",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         f.root().remove_attribute("time");
+         f.close();
+         return true;
+       },
+       {"@: /: missing attribute 'time'"}},
+      {"a dataset of the wrong element type",
+       [](const std::string& bad, Kind, std::size_t n) {
+         replace_dataset(bad, "particles", "id", std::vector<double>(n, 1.0));
+         return true;
+       },
+       {"@: /particles/id: expected int64 elements"}},
+      {"datasets of inconsistent lengths",
+       [](const std::string& bad, Kind, std::size_t n) {
+         replace_dataset(bad, "particles", "mass", std::vector<double>(n - 1, 1.0));
+         return true;
+       },
+       {"@: /particles/mass: ", " values, expected "}},
+      {"a contact naming a particle that does not exist",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         const auto m = f.root().group("contacts").read<std::int32_t>("i_index").size();
+         f.close();
+         replace_dataset(bad, "contacts", "i_index", std::vector<std::int32_t>(m, 1 << 30));
+         return true;
+       },
+       {"@: /contacts: contact 0 refers to a particle or wall that does not exist"},
+       Kind::state},
+      {"a neighbour pair naming a row that does not exist",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         const auto m = f.root().group("neighbors").read<std::int32_t>("j").size();
+         f.close();
+         replace_dataset(bad, "neighbors", "j", std::vector<std::int32_t>(m, 999999));
+         return true;
+       },
+       {"@: /neighbors/j: pair 0 refers to row 999999"},
+       Kind::checkpoint},
+      {"a random-number generator state that does not parse",
+       [](const std::string& bad, Kind, std::size_t) {
+         replace_dataset(bad, "depositor", "rng_state", std::vector<std::uint8_t>{'4', '2', 'x'});
+         return true;
+       },
+       {"@: /depositor/rng_state: not a valid random-number generator state"},
+       Kind::checkpoint},
+  };
+  int checked = 0;
+  for (const Kind kind : {Kind::state, Kind::checkpoint}) {
+    const std::string& src = good[kind == Kind::state ? 0 : 1];
+    const std::size_t n =
+        kind == Kind::state ? s.particles.size() : ensemble::read_checkpoint(src).particles.size();
+    for (const auto& d : damages) {
+      if (d.only && *d.only != kind) continue;
+      const std::string name = std::string(kind == Kind::state ? "state" : "checkpoint") + "_" +
+                               std::to_string(checked) + ".h5";
+      const std::string bad = dir + "/" + name;
+      fs::copy_file(src, bad, fs::copy_options::overwrite_existing);
+      INFO(name << ": " << std::string(d.what));
+      if (!d.apply(bad, kind, n)) continue;
+      const std::string m = error_of([&] {
+        if (kind == Kind::state)
+          ensemble::read_state(bad);
+        else
+          ensemble::read_checkpoint(bad);
+      });
+      INFO("message: " << m);
+      CHECK(!m.empty());
+      for (const auto& frag : d.expect) CHECK(contains(m, expand(frag, bad)));
+      ++checked;
     }
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "not a forceline file"));
-    // a checkpoint is not a state
-    CHECK(contains(error_of([&] { ensemble::read_checkpoint(good); }),
-                   "is a 'forceline-state' file, expected 'forceline-checkpoint'"));
   }
-  SUBCASE("a newer schema version") {
-    const std::string bad = dir + "/newer.h5";
-    fs::copy_file(good, bad);
-    {
-      auto f = ensemble::h5::File::open(bad, true);
-      f.root().set_attribute("schema_version", std::int64_t{ensemble::kSchemaVersion + 1});
-      f.close();
-    }
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    CHECK(contains(m, bad));
-    CHECK(contains(m, "is newer than this forceline's"));
-  }
-  SUBCASE("a missing dataset, and datasets of inconsistent lengths") {
-    const std::string bad = dir + "/missing_ds.h5";
-    fs::copy_file(good, bad);
-    {
-      auto f = ensemble::h5::File::open(bad, true);
-      auto p = f.root().group("particles");
-      p.remove("wy");
-      auto c = f.root().group("contacts");
-      c.remove("overlap");
-      c.write("overlap", std::vector<double>{0.1});
-      f.close();
-    }
-    const auto m = error_of([&] { ensemble::read_state(bad); });
-    CHECK(contains(m, bad + ": /particles/wy: missing dataset"));
-    {
-      auto f = ensemble::h5::File::open(bad, true);
-      f.root().group("particles").write("wy", std::vector<double>(s.particles.size(), 0.0));
-      f.close();
-    }
-    CHECK(contains(error_of([&] { ensemble::read_state(bad); }),
-                   "contact datasets of different lengths"));
-  }
-  SUBCASE("a dataset of the wrong type") {
-    const std::string bad = dir + "/wrong_type.h5";
-    fs::copy_file(good, bad);
-    {
-      auto f = ensemble::h5::File::open(bad, true);
-      auto p = f.root().group("particles");
-      p.remove("id");
-      p.write("id", std::vector<double>(s.particles.size(), 1.0));
-      f.close();
-    }
-    CHECK(contains(error_of([&] { ensemble::read_state(bad); }),
-                   "/particles/id: expected int64 elements"));
-  }
+  MESSAGE(checked << " damaged files rejected");
+  CHECK(checked >= 40);
+  // a damaged payload leaves the header readable: what a summary reads still works
+  const std::string flipped = dir + "/flipped_header.h5";
+  fs::copy_file(good[0], flipped);
+  flip_byte(flipped, payload_offset(flipped, "particles", "vz"));
+  CHECK(error_of([&] { ensemble::read_state_header(flipped); }).empty());
 }
 
 TEST_CASE("h5py reads a state with the documented schema") {
-  // python3-h5py is Debian's, so the pyenv python3 on PATH may lack it: try both
-  std::string python;
-  for (const char* py : {"python3", "/usr/bin/python3"})
-    if (std::system((std::string(py) + " -c 'import h5py' > /dev/null 2>&1").c_str()) == 0) {
-      python = py;
-      break;
-    }
-  if (python.empty()) {
-    const char* req = std::getenv("FORCELINE_REQUIRE_H5PY");
-    if (req && std::string(req) == "1")
-      FAIL("h5py is required (FORCELINE_REQUIRE_H5PY=1) but cannot be imported");
-    MESSAGE(
-        "SKIPPED: h5py not installed (python3-h5py); set FORCELINE_REQUIRE_H5PY=1 to make this a "
-        "failure");
-    return;
-  }
+  const std::string python = python_with_h5py();
+  if (python.empty()) return;
   Tiny t;
   const std::string dir = test::scratch("h5py");
   const auto s = tiny_state(t.e);
