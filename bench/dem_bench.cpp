@@ -7,7 +7,8 @@
 // (4) a dense 2-D monolayer silo. Thread scaling on case 2, and 1 vs 2 realisations.
 //
 // Usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] [--cases 1,2,4]
-//                  [--cache DIR] [--work DIR] [--no-lammps] [--no-scaling]
+//                  [--cache DIR] [--work DIR] [--no-lammps] [--no-scaling] [--guard]
+// --guard: only the cost of the blow-up guard (issue 9), case 1 with it on and off.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -43,6 +44,7 @@ struct Options {
   bool quick = false;
   bool lammps = true;
   bool scaling = true;
+  bool guard = false;  // only the guard's cost
   std::string out = "bench/results.json";
   std::string cache = "bench-cache";
   std::string work = "";
@@ -620,6 +622,33 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps) {
           {"one_ns", ns_per(t1, s.p.size(), steps)}};
 }
 
+// The blow-up guard's cost (issue 9): case 1 with the overlap guard on and off
+// (SimulationConfig::guard compiles its tracking out of the pair loop), one thread,
+// interleaved on/off/off/on/... so that a change of load hits both alike; best of `repeat`.
+json bench_guard(const Options& o, const State& bed, std::int64_t steps) {
+  double best[2] = {std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity()};
+  std::vector<double> all[2];
+  for (int r = 0; r < o.repeat; ++r)
+    for (int k = 0; k < 2; ++k) {
+      const int on = (r + k) % 2 == 0 ? 1 : 0;  // on, off, off, on, on, off, ...
+      State s = bed;
+      s.cfg.guard = on == 1;
+      const FlResult f = run_forceline(s, steps, 1);
+      const double ns = ns_per(f.seconds, s.p.size(), steps);
+      all[on].push_back(ns);
+      best[on] = std::min(best[on], ns);
+    }
+  const double cost = best[1] / best[0] - 1;
+  std::printf(
+      "blow-up guard, case 1 (N %zu, %lld steps, best of %d): on %.1f ns, off %.1f ns per "
+      "particle-step: cost %+.2f%%\n",
+      bed.p.size(), static_cast<long long>(steps), o.repeat, best[1], best[0], 100 * cost);
+  return {{"state", bed.name},   {"N", bed.p.size()},    {"steps", steps},
+          {"repeat", o.repeat},  {"on_ns", best[1]},     {"off_ns", best[0]},
+          {"on_all_ns", all[1]}, {"off_all_ns", all[0]}, {"cost_fraction", cost}};
+}
+
 std::vector<int> parse_cases(const std::string& s) {
   std::vector<int> v;
   std::stringstream ss(s);
@@ -648,6 +677,8 @@ int main(int argc, char** argv) {
       o.lammps = false;
     else if (arg == "--no-scaling")
       o.scaling = false;
+    else if (arg == "--guard")
+      o.guard = true;
     else if (arg == "--out")
       o.out = value();
     else if (arg == "--cache")
@@ -664,7 +695,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] "
                    "[--cases 1,2,3,4] [--cache DIR] [--work DIR] [--no-lammps] "
-                   "[--no-scaling]\n");
+                   "[--no-scaling] [--guard]\n");
       return arg == "--help" ? 0 : 2;
     }
   }
@@ -700,6 +731,20 @@ int main(int argc, char** argv) {
                      {"neighbor", "rebuild when any particle moved > skin/2, checked every step"},
                      {"gravity", "1 along -z"}};
   json cases = json::array();
+
+  if (o.guard) {
+    out["guard"] = bench_guard(o, settled_bed(o), o.steps ? o.steps : 5000);
+    out["load_after"] = shell_out("uptime");
+    std::printf("load before: %s\nload after:  %s\n", load.c_str(),
+                out["load_after"].get<std::string>().c_str());
+    if (!o.out.empty()) {
+      std::ofstream(o.out) << out.dump(2) << '\n';
+      std::printf("wrote %s\n", o.out.c_str());
+    }
+    std::error_code ec;
+    std::filesystem::remove(o.work, ec);  // unused: removed if it is still empty
+    return 0;
+  }
 
   State bed;
   const bool need_bed = wants(o, 1) || wants(o, 2);

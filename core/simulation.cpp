@@ -202,7 +202,7 @@ template <ContactLaw Law, bool Record, bool Guard>
 void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
                            double* __restrict fy, double* __restrict fz, double* __restrict tx,
                            double* __restrict ty, double* __restrict tz, bool update_history,
-                           double& max_ov_out, std::int32_t& max_pair_out) {
+                           double& max_ov_out) {
   NeighborRows& nb = nlist_.rows();
   // local copies: the force stores below cannot alias them, so they stay in registers
   const ContactParams cp = cfg_.contact;
@@ -228,7 +228,6 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
   double* __restrict s1 = nb.s1.data();
   double* __restrict s2 = nb.s2.data();
   double max_ov = max_ov_out;
-  std::int32_t max_pair = max_pair_out;
 
   // Each row in two passes: the separations of all listed pairs (the history of pairs
   // not touching is zeroed), then the contact law on the touching ones only, in list order
@@ -306,13 +305,8 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
         tx[j] -= radj * o.tor1;
         ty[j] -= radj * o.tor2;
         tz[j] -= radj * o.tor3;
-        if constexpr (Guard) {
-          const double ov = c.radsum - o.r;
-          if (ov > max_ov) {
-            max_ov = ov;
-            max_pair = k;
-          }
-        }
+        // the guard: one max per contact here; the pair is found only when it trips
+        if constexpr (Guard) max_ov = std::max(max_ov, c.radsum - o.r);
         if constexpr (Record) {
           contacts_[static_cast<std::size_t>(k)] =
               make_contact(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), -1, c, o);
@@ -327,7 +321,6 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
     tz[i] += tzi;
   }
   max_ov_out = max_ov;
-  max_pair_out = max_pair;
 }
 
 template <ContactLaw Law, bool Record>
@@ -336,20 +329,17 @@ void Simulation::pair_forces(bool update_history) {
   const int T = cfg_.threads;
   if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
   max_overlap_ = 0.0;
-  max_overlap_pair_ = -1;
   // the guard's overlap tracking is compiled out of the loop when it is off
   const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
                                : &Simulation::pair_rows<Law, Record, false>;
   if (T == 1) {
     (this->*rows)(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(),
-                  p_.tz.data(), update_history, max_overlap_, max_overlap_pair_);
+                  p_.tz.data(), update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
     thread_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
-    thread_max_pair_.assign(static_cast<std::size_t>(T), -1);
     double* tmax = thread_max_ov_.data();
-    std::int32_t* tpair = thread_max_pair_.data();
     const auto part = nlist_.row_partition();
 #pragma omp parallel num_threads(T)
     {
@@ -369,8 +359,7 @@ void Simulation::pair_forces(bool update_history) {
       }
       (this->*rows)(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
                     static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0], b[1],
-                    b[2], b[3], b[4], b[5], update_history, tmax[static_cast<std::size_t>(t)],
-                    tpair[static_cast<std::size_t>(t)]);
+                    b[2], b[3], b[4], b[5], update_history, tmax[static_cast<std::size_t>(t)]);
 #pragma omp barrier
       // reduce in thread order: deterministic for a fixed thread count
       const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
@@ -387,10 +376,7 @@ void Simulation::pair_forces(bool update_history) {
       }
     }
     for (int t = 0; t < T; ++t)
-      if (tmax[static_cast<std::size_t>(t)] > max_overlap_) {
-        max_overlap_ = tmax[static_cast<std::size_t>(t)];
-        max_overlap_pair_ = tpair[static_cast<std::size_t>(t)];
-      }
+      max_overlap_ = std::max(max_overlap_, tmax[static_cast<std::size_t>(t)]);
   }
   if constexpr (Record) {
     std::erase_if(contacts_, [](const Contact& c) { return c.i < 0; });
@@ -552,16 +538,28 @@ void Simulation::check_guard() const {
       << " d_p (time step too large for the stiffness, or a grain driven into the wall)";
     throw SimulationError(m.str());
   }
-  if (max_overlap_ > cfg_.max_overlap && max_overlap_pair_ >= 0) {
+  if (max_overlap_ > cfg_.max_overlap) {
+    // the pair with the largest overlap: the positions are those of the force evaluation
     const auto& nb = nlist_.rows();
-    const auto k = static_cast<std::size_t>(max_overlap_pair_);
-    const auto j = static_cast<std::size_t>(nb.j[k]);
-    const auto row = static_cast<std::size_t>(
-        std::upper_bound(nb.offsets.begin(), nb.offsets.end(), max_overlap_pair_) -
-        nb.offsets.begin() - 1);
+    const Box& box = cfg_.box;
+    double worst = -1;
+    std::size_t wi = 0, wj = 0;
+    for (std::size_t i = 0; i + 1 < nb.offsets.size(); ++i)
+      for (std::int32_t k = nb.offsets[i]; k < nb.offsets[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(nb.j[static_cast<std::size_t>(k)]);
+        const double dx = separation(p_.x[i], p_.x[j], box.length(0), box.periodic[0]);
+        const double dy = separation(p_.y[i], p_.y[j], box.length(1), box.periodic[1]);
+        const double dz = separation(p_.z[i], p_.z[j], box.length(2), box.periodic[2]);
+        const double ov = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (ov > worst) {
+          worst = ov;
+          wi = i;
+          wj = j;
+        }
+      }
     std::ostringstream m;
     m << "step " << step_ << ": overlap " << max_overlap_ << " d_p between particles id "
-      << p_.id[row] << " and id " << p_.id[j] << " exceeds the guard " << cfg_.max_overlap
+      << p_.id[wi] << " and id " << p_.id[wj] << " exceeds the guard " << cfg_.max_overlap
       << " d_p (time step too large for the stiffness, or particles inserted overlapping)";
     throw SimulationError(m.str());
   }

@@ -136,8 +136,7 @@ class Simulation {
   template <ContactLaw Law, bool Record, bool Guard>
   void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx, double* __restrict fy,
                  double* __restrict fz, double* __restrict tx, double* __restrict ty,
-                 double* __restrict tz, bool update_history, double& max_ov,
-                 std::int32_t& max_pair);
+                 double* __restrict tz, bool update_history, double& max_ov);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
@@ -157,7 +156,6 @@ class Simulation {
   std::vector<unsigned char> scratch_;
   std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque (6 x n), t >= 1
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
-  std::vector<std::int32_t> thread_max_pair_;        // and its pair
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
   std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
   std::vector<std::int32_t> wall_max_particle_;      // and its particle
@@ -167,7 +165,6 @@ class Simulation {
   std::int64_t rebuilds_ = 0;
   double time_ = 0.0;
   double max_overlap_ = 0.0;
-  std::int32_t max_overlap_pair_ = -1;
   double max_wall_overlap_ = 0.0;
   std::int32_t max_wall_particle_ = -1, max_wall_ = -1;
   bool force_rebuild_ = true;

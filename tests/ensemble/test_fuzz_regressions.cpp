@@ -1,0 +1,74 @@
+// The inputs kept from fuzzing (tests/data/fuzz/config/, tests/data/fuzz/state/; see
+// scripts/fuzz.sh and docs/ROBUSTNESS.md), replayed through the readers the fuzz targets
+// drive: each one must end in a value or an exception naming the file, never a crash.
+#include <algorithm>
+
+#include "closure/config.hpp"
+#include "ensemble/experiment.hpp"
+#include "ensemble/reducers/analysis.hpp"
+#include "ensemble/state_file.hpp"
+#include "ensemble_support.hpp"
+
+using namespace forceline;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> inputs(const std::string& kind) {
+  std::vector<std::string> v;
+  for (const auto& f :
+       fs::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/tests/data/fuzz/" + kind))
+    if (f.is_regular_file() && f.path().extension() != ".md") v.push_back(f.path().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("fuzz regression inputs: the experiment and closure readers") {
+  const auto files = inputs("config");
+  for (const auto& path : files) {
+    INFO(path);
+    // as fuzz_config: the text, parsed, then each strict reader; and from the file, as the
+    // command line reads it (the message then names the file)
+    const std::string text = test::read_text(path);
+    try {
+      (void)ensemble::read_experiment(nlohmann::json::parse(text), path);
+    } catch (const std::exception&) {
+    }
+    try {
+      (void)closure::parse_config(text, path);
+    } catch (const std::exception&) {
+    }
+    try {
+      (void)ensemble::read_experiment(path);
+    } catch (const ensemble::ConfigError& e) {
+      CHECK(std::string(e.what()).rfind(path, 0) == 0);
+    }
+  }
+  MESSAGE(files.size() << " inputs");
+  CHECK(files.size() >= 1);
+}
+
+TEST_CASE("fuzz regression inputs: the state and checkpoint readers") {
+  const auto files = inputs("state");
+  for (const auto& path : files) {
+    INFO(path);
+    try {
+      (void)ensemble::reducers::network_from_state(ensemble::read_state(path));
+    } catch (const std::exception& e) {
+      CHECK(std::string(e.what()).find(path) != std::string::npos);
+    }
+    try {
+      (void)ensemble::read_state_header(path);
+    } catch (const std::exception&) {
+    }
+    try {
+      (void)ensemble::read_checkpoint(path);
+    } catch (const std::exception& e) {
+      CHECK(std::string(e.what()).find(path) != std::string::npos);
+    }
+  }
+  MESSAGE(files.size() << " inputs");
+  CHECK(files.size() >= 1);
+}
