@@ -1,5 +1,6 @@
 #include "apps/cli.hpp"
 
+#include <cmath>
 #include <csignal>
 #include <stdexcept>
 
@@ -13,16 +14,21 @@ double parse_number(const std::string& option, const std::string& value) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != value.size() || value.empty())
+  if (value.empty() || used != value.size() || !std::isfinite(x))
     throw std::invalid_argument(option + ": expected a number, got '" + value + "'");
   return x;
 }
 
-long long parse_integer(const std::string& option, const std::string& value) {
+std::int64_t parse_integer(const std::string& option, const std::string& value, std::int64_t lo,
+                           std::int64_t hi) {
   const double x = parse_number(option, value);
-  if (x != static_cast<double>(static_cast<long long>(x)))
+  if (x != std::floor(x) || std::fabs(x) > 9e15)
     throw std::invalid_argument(option + ": expected an integer, got '" + value + "'");
-  return static_cast<long long>(x);
+  const auto i = static_cast<std::int64_t>(x);
+  if (i < lo || i > hi)
+    throw std::invalid_argument(option + ": " + value + " is out of range (" + std::to_string(lo) +
+                                " to " + std::to_string(hi) + ")");
+  return i;
 }
 
 namespace {
@@ -41,6 +47,7 @@ std::atomic<bool>* install_interrupt_handler() {
   sa.sa_flags = SA_RESETHAND;  // a second signal terminates at once
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  std::signal(SIGXFSZ, SIG_IGN);
   return &g_stop;
 }
 

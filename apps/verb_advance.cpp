@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
@@ -57,7 +58,7 @@ Options parse(const Args& args) {
       std::fputs(kHelp, stdout);
       std::exit(0);
     } else if (a == "--steps") {
-      o.steps = std::stoll(value());
+      o.steps = parse_integer(a, value(), 0, std::numeric_limits<std::int64_t>::max());
     } else if (a == "--in") {
       o.in = value();
     } else if (a == "--out") {
@@ -67,13 +68,13 @@ Options parse(const Args& args) {
     } else if (a == "--lammps-input") {
       o.lammps_input = value();
     } else if (a == "--threads") {
-      o.threads = std::stoi(value());
+      o.threads = static_cast<int>(parse_integer(a, value(), 1));
     } else if (a == "--frozen-types") {
       o.frozen_given = true;
       std::string v = value();
       for (std::size_t p = 0; p < v.size();) {
         const std::size_t q = v.find(',', p);
-        o.frozen_types.push_back(std::stoi(v.substr(p, q - p)));
+        o.frozen_types.push_back(static_cast<int>(parse_integer(a, v.substr(p, q - p))));
         p = q == std::string::npos ? v.size() : q + 1;
       }
     } else if (!a.empty() && a[0] == '-') {

@@ -44,8 +44,6 @@ static); 1 some failed (named on stderr); 130/143 interrupted.
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  const auto number = parse_number;
-  const auto integer = parse_integer;
   for (std::size_t a = 0; a < args.size(); ++a) {
     const std::string& opt = args[a];
     auto value = [&]() -> const std::string& {
@@ -58,13 +56,13 @@ int verb_run(const Args& args) {
     } else if (opt == "--out") {
       o.out = value();
     } else if (opt == "--realisations") {
-      o.realisations = integer(opt, value());
+      o.realisations = parse_integer(opt, value());
       if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
     } else if (opt == "--threads") {
-      o.threads = static_cast<int>(integer(opt, value()));
+      o.threads = static_cast<int>(parse_integer(opt, value()));
       if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
     } else if (opt == "--threads-per-realisation") {
-      o.threads_per_realisation = static_cast<int>(integer(opt, value()));
+      o.threads_per_realisation = static_cast<int>(parse_integer(opt, value()));
       if (o.threads_per_realisation < 1)
         throw std::invalid_argument("--threads-per-realisation must be >= 1");
     } else if (opt == "--resume") {
@@ -74,19 +72,19 @@ int verb_run(const Args& args) {
     } else if (opt == "--log") {
       o.progress_mode = 0;
     } else if (opt == "--checkpoint-every") {
-      o.checkpoint_every = number(opt, value());
+      o.checkpoint_every = parse_number(opt, value());
       if (!(o.checkpoint_every >= 0))
         throw std::invalid_argument("--checkpoint-every must be >= 0");
     } else if (opt == "--checkpoint-wall") {
-      o.checkpoint_wall = number(opt, value());
+      o.checkpoint_wall = parse_number(opt, value());
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
     } else if (opt == "--shard") {
       const std::string v = value();
       const auto slash = v.find('/');
       if (slash == std::string::npos)
         throw std::invalid_argument("--shard: expected K/N, got '" + v + "'");
-      o.shard = static_cast<int>(integer(opt, v.substr(0, slash)));
-      o.shards = static_cast<int>(integer(opt, v.substr(slash + 1)));
+      o.shard = static_cast<int>(parse_integer(opt, v.substr(0, slash)));
+      o.shards = static_cast<int>(parse_integer(opt, v.substr(slash + 1)));
     } else if (!opt.empty() && opt[0] == '-') {
       throw std::invalid_argument("unknown option '" + opt + "' (see forceline run --help)");
     } else if (o.experiment.empty()) {

@@ -198,11 +198,11 @@ bool Simulation::needs_rebuild() const {
   return false;
 }
 
-template <ContactLaw Law, bool Record>
+template <ContactLaw Law, bool Record, bool Guard>
 void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
                            double* __restrict fy, double* __restrict fz, double* __restrict tx,
                            double* __restrict ty, double* __restrict tz, bool update_history,
-                           double& max_ov_out, std::int32_t& max_pair_out) {
+                           double& max_ov_out) {
   NeighborRows& nb = nlist_.rows();
   // local copies: the force stores below cannot alias them, so they stay in registers
   const ContactParams cp = cfg_.contact;
@@ -228,7 +228,6 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
   double* __restrict s1 = nb.s1.data();
   double* __restrict s2 = nb.s2.data();
   double max_ov = max_ov_out;
-  std::int32_t max_pair = max_pair_out;
 
   // Each row in two passes: the separations of all listed pairs (the history of pairs
   // not touching is zeroed), then the contact law on the touching ones only, in list order
@@ -306,11 +305,8 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
         tx[j] -= radj * o.tor1;
         ty[j] -= radj * o.tor2;
         tz[j] -= radj * o.tor3;
-        const double ov = c.radsum - o.r;
-        if (ov > max_ov) {
-          max_ov = ov;
-          max_pair = k;
-        }
+        // the guard: one max per contact here; the pair is found only when it trips
+        if constexpr (Guard) max_ov = std::max(max_ov, c.radsum - o.r);
         if constexpr (Record) {
           contacts_[static_cast<std::size_t>(k)] =
               make_contact(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), -1, c, o);
@@ -325,7 +321,6 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
     tz[i] += tzi;
   }
   max_ov_out = max_ov;
-  max_pair_out = max_pair;
 }
 
 template <ContactLaw Law, bool Record>
@@ -334,18 +329,17 @@ void Simulation::pair_forces(bool update_history) {
   const int T = cfg_.threads;
   if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
   max_overlap_ = 0.0;
-  max_overlap_pair_ = -1;
+  // the guard's overlap tracking is compiled out of the loop when it is off
+  const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
+                               : &Simulation::pair_rows<Law, Record, false>;
   if (T == 1) {
-    pair_rows<Law, Record>(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
-                           p_.ty.data(), p_.tz.data(), update_history, max_overlap_,
-                           max_overlap_pair_);
+    (this->*rows)(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(),
+                  p_.tz.data(), update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
     thread_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
-    thread_max_pair_.assign(static_cast<std::size_t>(T), -1);
     double* tmax = thread_max_ov_.data();
-    std::int32_t* tpair = thread_max_pair_.data();
     const auto part = nlist_.row_partition();
 #pragma omp parallel num_threads(T)
     {
@@ -363,10 +357,9 @@ void Simulation::pair_forces(bool update_history) {
         buf.assign(6 * n, 0.0);
         for (int c = 0; c < 6; ++c) b[c] = buf.data() + static_cast<std::size_t>(c) * n;
       }
-      pair_rows<Law, Record>(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
-                             static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0],
-                             b[1], b[2], b[3], b[4], b[5], update_history,
-                             tmax[static_cast<std::size_t>(t)], tpair[static_cast<std::size_t>(t)]);
+      (this->*rows)(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
+                    static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0], b[1],
+                    b[2], b[3], b[4], b[5], update_history, tmax[static_cast<std::size_t>(t)]);
 #pragma omp barrier
       // reduce in thread order: deterministic for a fixed thread count
       const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
@@ -383,10 +376,7 @@ void Simulation::pair_forces(bool update_history) {
       }
     }
     for (int t = 0; t < T; ++t)
-      if (tmax[static_cast<std::size_t>(t)] > max_overlap_) {
-        max_overlap_ = tmax[static_cast<std::size_t>(t)];
-        max_overlap_pair_ = tpair[static_cast<std::size_t>(t)];
-      }
+      max_overlap_ = std::max(max_overlap_, tmax[static_cast<std::size_t>(t)]);
   }
   if constexpr (Record) {
     std::erase_if(contacts_, [](const Contact& c) { return c.i < 0; });
@@ -398,6 +388,9 @@ void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
   const ContactParams& cp = cfg_.contact;
   const int T = cfg_.threads;
+  const bool guard = cfg_.guard;
+  wall_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
+  wall_max_particle_.assign(static_cast<std::size_t>(2 * T), -1);  // (particle, wall) per thread
   for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
     const Wall& wall = cfg_.walls[w];
     WallHistory& h = wall_hist_[w];
@@ -445,6 +438,11 @@ void Simulation::wall_forces(bool update_history) {
         acc[0] += o.fx;
         acc[1] += o.fy;
         acc[2] += o.fz;
+        if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
+          wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
+          wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
+          wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
+        }
         if constexpr (Record) {
           rec[static_cast<std::size_t>(t)].push_back(
               make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
@@ -459,6 +457,14 @@ void Simulation::wall_forces(bool update_history) {
     if constexpr (Record)
       for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
   }
+  max_wall_overlap_ = 0.0;
+  max_wall_particle_ = max_wall_ = -1;
+  for (std::size_t t = 0; t < static_cast<std::size_t>(T); ++t)
+    if (wall_max_ov_[t] > max_wall_overlap_) {
+      max_wall_overlap_ = wall_max_ov_[t];
+      max_wall_particle_ = wall_max_particle_[2 * t];
+      max_wall_ = wall_max_particle_[2 * t + 1];
+    }
 }
 
 void Simulation::body_forces() {
@@ -521,16 +527,39 @@ void Simulation::compute_forces(bool update_history) {
 }
 
 void Simulation::check_guard() const {
-  if (max_overlap_ > cfg_.max_overlap && max_overlap_pair_ >= 0) {
+  if (!cfg_.guard) return;
+  if (max_wall_overlap_ > cfg_.max_overlap && max_wall_overlap_ >= max_overlap_) {
+    const auto w = static_cast<std::size_t>(max_wall_);
+    std::ostringstream m;
+    m << "step " << step_ << ": overlap " << max_wall_overlap_ << " d_p between particle id "
+      << p_.id[static_cast<std::size_t>(max_wall_particle_)] << " and wall "
+      << (cfg_.walls[w].name.empty() ? std::to_string(w) : "'" + cfg_.walls[w].name + "'")
+      << " exceeds the guard " << cfg_.max_overlap
+      << " d_p (time step too large for the stiffness, or a grain driven into the wall)";
+    throw SimulationError(m.str());
+  }
+  if (max_overlap_ > cfg_.max_overlap) {
+    // the pair with the largest overlap: the positions are those of the force evaluation
     const auto& nb = nlist_.rows();
-    const auto k = static_cast<std::size_t>(max_overlap_pair_);
-    const auto j = static_cast<std::size_t>(nb.j[k]);
-    const auto row = static_cast<std::size_t>(
-        std::upper_bound(nb.offsets.begin(), nb.offsets.end(), max_overlap_pair_) -
-        nb.offsets.begin() - 1);
+    const Box& box = cfg_.box;
+    double worst = -1;
+    std::size_t wi = 0, wj = 0;
+    for (std::size_t i = 0; i + 1 < nb.offsets.size(); ++i)
+      for (std::int32_t k = nb.offsets[i]; k < nb.offsets[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(nb.j[static_cast<std::size_t>(k)]);
+        const double dx = separation(p_.x[i], p_.x[j], box.length(0), box.periodic[0]);
+        const double dy = separation(p_.y[i], p_.y[j], box.length(1), box.periodic[1]);
+        const double dz = separation(p_.z[i], p_.z[j], box.length(2), box.periodic[2]);
+        const double ov = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (ov > worst) {
+          worst = ov;
+          wi = i;
+          wj = j;
+        }
+      }
     std::ostringstream m;
     m << "step " << step_ << ": overlap " << max_overlap_ << " d_p between particles id "
-      << p_.id[row] << " and id " << p_.id[j] << " exceeds the guard " << cfg_.max_overlap
+      << p_.id[wi] << " and id " << p_.id[wj] << " exceeds the guard " << cfg_.max_overlap
       << " d_p (time step too large for the stiffness, or particles inserted overlapping)";
     throw SimulationError(m.str());
   }
