@@ -292,8 +292,17 @@ Geometry parse_geometry(Node g) {
 ClosureConfig parse_config(const std::string& text, const std::string& filename) {
   const std::string file = std::filesystem::path(filename).filename().string();
   json j;
+  // copying and comparing JSON recurse once per level: a crafted file thousands of levels
+  // deep would overflow the stack (a configuration needs fewer than 10)
+  constexpr int max_depth = 64;
+  const auto depth_limit = [&](int depth, json::parse_event_t, json&) {
+    if (depth > max_depth)
+      throw ConfigError(file + ": JSON nested deeper than " + std::to_string(max_depth) +
+                        " levels");
+    return true;
+  };
   try {
-    j = json::parse(text);
+    j = json::parse(text, depth_limit);
   } catch (const json::exception& e) {  // a syntax error, or a number out of range (1e999)
     throw ConfigError(file + ": not valid JSON: " + e.what());
   }

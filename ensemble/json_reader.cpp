@@ -14,17 +14,15 @@ std::string type_name(const nlohmann::json& v) {
 }
 }  // namespace
 
-nlohmann::json load_json_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw ConfigError(path + ": is a folder, not a JSON file");
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+nlohmann::json parse_json(const std::string& text, const std::string& where) {
+  const auto depth_limit = [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
+    if (depth > kMaxJsonDepth)
+      throw ConfigError(where + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
+                        " levels");
+    return true;
+  };
   try {
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(text, depth_limit);
   } catch (const nlohmann::json::parse_error& e) {
     // byte offset -> line and column
     std::size_t line = 1, col = 1;
@@ -36,13 +34,24 @@ nlohmann::json load_json_file(const std::string& path) {
         ++col;
       }
     }
-    throw ConfigError(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
+    throw ConfigError(where + ":" + std::to_string(line) + ":" + std::to_string(col) +
                       ": JSON syntax error: " + e.what());
   } catch (const nlohmann::json::exception& e) {
     // e.g. a number too large even for an integer (1e999 is an out_of_range, not a syntax
     // error, to nlohmann::json)
-    throw ConfigError(path + ": not valid JSON: " + e.what());
+    throw ConfigError(where + ": not valid JSON: " + e.what());
   }
+}
+
+nlohmann::json load_json_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a JSON file");
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_json(ss.str(), path);
 }
 
 void JsonReader::fail(const std::string& message) const {

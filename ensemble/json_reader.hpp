@@ -16,7 +16,14 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Parses a JSON file; a syntax error names the file, line and column.
+// Nesting deeper than this is refused: copying or comparing a JSON value recurses once per
+// level, and a crafted file 20000 levels deep overflows the stack (configurations need < 10).
+inline constexpr int kMaxJsonDepth = 64;
+
+// Parses JSON text; `where` (a file name) starts every message. A syntax error names the
+// line and column.
+nlohmann::json parse_json(const std::string& text, const std::string& where);
+// Reads and parses a JSON file (parse_json, named by its path).
 nlohmann::json load_json_file(const std::string& path);
 
 class JsonReader {

@@ -78,9 +78,9 @@ void check_format(const h5::Group& g, const char* format) {
 Provenance read_provenance(const h5::Group& g) {
   Provenance p;
   try {
-    p.experiment = nlohmann::json::parse(g.string_attribute("experiment"));
-  } catch (const nlohmann::json::exception& e) {
-    bad(g.where(""), std::string("attribute 'experiment' is not valid JSON: ") + e.what());
+    p.experiment = parse_json(g.string_attribute("experiment"), "attribute 'experiment'");
+  } catch (const ConfigError& e) {
+    bad(g.where(""), e.what());
   }
   p.seed = g.unsigned_attribute("seed");
   p.realisation = g.integer_attribute("realisation");

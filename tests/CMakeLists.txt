@@ -17,7 +17,8 @@ endfunction()
 
 forceline_test_suite(test_core core forceline::core)
 forceline_test_suite(test_closure closure forceline::closure)
-forceline_test_suite(test_ensemble ensemble forceline::ensemble)
+# the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
+forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure)
 # the ensemble tests run the forceline binary (kill/resume, corrupt files)
 if(TARGET test_ensemble)
   add_dependencies(test_ensemble forceline)

@@ -21,7 +21,8 @@ struct Ensemble {
 const Ensemble& tiny_ensemble() {
   static const Ensemble ens = [] {
     Ensemble r;
-    const std::string dir = test::scratch("analysis_ensemble");
+    // ctest runs the test cases as separate processes, two at a time: a folder per process
+    const std::string dir = test::scratch("analysis_ensemble_" + std::to_string(getpid()));
     const std::string exp = test::write_json(dir + "/tiny.json", test::tiny_box());
     ensemble::EnsembleOptions o;
     o.experiment = exp;

@@ -157,6 +157,12 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        [](const std::string& d) { return run_bad(d, ""); },
        {"{dir}/bad.json:1:1: JSON syntax error"}},
       {"experiment",
+       "nesting 20000 levels deep (a stack overflow when copied)",
+       [](const std::string& d) {
+         return run_bad(d, std::string(20000, '[') + std::string(20000, ']'));
+       },
+       {"{dir}/bad.json: JSON nested deeper than 64 levels"}},
+      {"experiment",
        "an array, not an object",
        [](const std::string& d) { return run_bad(d, "[1, 2]"); },
        {"{dir}/bad.json: /: expected an object, got array"}},
@@ -293,6 +299,12 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
          return closure_bad(d, edit_text(kClosure, "\"rho_g\": 1.0", "\"rho_g\": NaN"));
        },
        {"bad.json: not valid JSON"}},
+      {"closure",
+       "nesting 20000 levels deep",
+       [](const std::string& d) {
+         return closure_bad(d, std::string(20000, '[') + std::string(20000, ']'));
+       },
+       {"bad.json: JSON nested deeper than 64 levels"}},
       {"closure",
        "a number too large for a double",
        [](const std::string& d) {

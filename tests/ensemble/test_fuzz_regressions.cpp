@@ -33,7 +33,7 @@ TEST_CASE("fuzz regression inputs: the experiment and closure readers") {
     // command line reads it (the message then names the file)
     const std::string text = test::read_text(path);
     try {
-      (void)ensemble::read_experiment(nlohmann::json::parse(text), path);
+      (void)ensemble::read_experiment(ensemble::parse_json(text, path), path);
     } catch (const std::exception&) {
     }
     try {

@@ -374,6 +374,14 @@ copy(src, dst)
          return true;
        },
        {"@: invalid schema version 0"}},
+      {"an experiment attribute nested 5000 levels deep",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         f.root().set_attribute("experiment", std::string(5000, '[') + std::string(5000, ']'));
+         f.close();
+         return true;
+       },
+       {"@: /: attribute 'experiment': JSON nested deeper than 64 levels"}},
       {"a missing dataset",
        [](const std::string& bad, Kind, std::size_t) {
          auto f = ensemble::h5::File::open(bad, true);
