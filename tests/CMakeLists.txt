@@ -17,7 +17,7 @@ endfunction()
 
 forceline_test_suite(test_core core forceline::core)
 forceline_test_suite(test_closure closure forceline::closure)
-# the fuzz regression inputs replay the closure config reader too
+# the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure)
 # the ensemble tests run the forceline binary (kill/resume, corrupt files)
 if(TARGET test_ensemble)

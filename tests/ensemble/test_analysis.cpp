@@ -28,7 +28,8 @@ ensemble::EnsembleOptions three_realisations(const std::string& exp, const std::
 
 Ensemble run_tiny(const std::string& name, const nlohmann::json& experiment) {
   Ensemble r;
-  const std::string dir = test::scratch(name);
+  // ctest runs the test cases as separate processes, two at a time: a folder per process
+  const std::string dir = test::scratch(name + "_" + std::to_string(getpid()));
   const auto o = three_realisations(test::write_json(dir + "/tiny.json", experiment), dir + "/out");
   REQUIRE(ensemble::run_ensemble(o).ok());
   r.e = ensemble::read_experiment(o.out + "/experiment.json");
