@@ -2,12 +2,15 @@
 
 #include <fcntl.h>
 #include <omp.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -190,6 +193,25 @@ struct SnapshotClock {
   bool due(std::int64_t i, double t) const { return has(i) && t + 0.5 * e.model.dt >= target(i); }
 };
 
+// Removes the temporary files (".NAME.tmp.PID.N", write_atomically) of writes cut short by a
+// kill. In a folder other processes may be writing to (DIR itself, shared by shards), only
+// those whose writer is gone: removing a live writer's temporary would fail its rename.
+void remove_temporaries(const fs::path& dir, bool only_dead_writers) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    const std::string name = f.path().filename().string();
+    const auto at = name.find(".tmp.");
+    if (name.size() < 2 || name[0] != '.' || at == std::string::npos) continue;
+    if (only_dead_writers) {
+      const long pid = std::atol(name.c_str() + at + 5);
+      if (pid <= 0 || pid == static_cast<long>(::getpid()) ||
+          !(::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH))
+        continue;
+    }
+    fs::remove(f.path(), ec);
+  }
+}
+
 // An exclusive flock on DIR/realisation_K/.lock for the lifetime of the object.
 class RealisationLock {
  public:
@@ -232,14 +254,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
     cx.display.event(k, "FAILED: " + out.message, true);
     return out;
   }
-  // temporary files of writes cut short by a kill
-  for (const auto& f : fs::directory_iterator(dir)) {
-    const std::string name = f.path().filename().string();
-    if (name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos) {
-      std::error_code ec;
-      fs::remove(f.path(), ec);
-    }
-  }
+  remove_temporaries(dir, false);  // this process holds the folder's lock
 
   std::optional<RealisationRunner> runner;
   double wall_before = 0;
@@ -567,6 +582,7 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
     throw std::invalid_argument("checkpoint intervals must be >= 0");
 
   fs::create_directories(out);
+  remove_temporaries(out, true);  // a kill while the files below were being written
   if (!fs::exists(copy)) write_text_atomically(copy.string(), e.source.dump(1) + "\n");
   write_text_atomically(
       meta.string(),

@@ -499,6 +499,7 @@ TEST_CASE(
       {"renamed:checkpoint.h5:3", 1, true, false},  // the third is in place
       {"fill:state.h5:1", 1, true, true},           // the final state half written
       {"rename:state.h5:2", 2, true, true},         // realisation 0 finished before
+      {"rename:ensemble.json:1", 1, false, true},   // DIR's own files (kills at start-up)
   };
   double kept_time[2] = {-1, -1};  // checkpoint times left by fill:3 and renamed:3
   for (const auto& sc : scenarios) {
