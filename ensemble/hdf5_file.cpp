@@ -170,6 +170,39 @@ Shape shape_of(hid_t set, const std::string& where) {
   return s;
 }
 
+// Where a dataset's bytes are stored: its chunks (file offset, stored size, filter mask:
+// a set bit is a filter skipped for that chunk), or its contiguous block (mask 0).
+struct Stored {
+  std::uint64_t offset = 0, size = 0;
+  unsigned filter_mask = 0;
+};
+
+std::vector<Stored> stored_parts(hid_t set, const std::string& where) {
+  std::vector<Stored> out;
+  Handle dcpl(H5Dget_create_plist(set));
+  if (H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    Handle space(H5Dget_space(set));
+    hsize_t n = 0;
+    if (H5Dget_num_chunks(set, space.get(), &n) < 0) fail(where, "cannot list chunks");
+    for (hsize_t k = 0; k < n; ++k) {
+      hsize_t offset[2] = {0, 0};
+      Stored c;
+      haddr_t addr = 0;
+      hsize_t size = 0;
+      if (H5Dget_chunk_info(set, space.get(), k, offset, &c.filter_mask, &addr, &size) < 0)
+        fail(where, "cannot locate chunk " + std::to_string(k));
+      c.offset = addr;
+      c.size = size;
+      out.push_back(c);
+    }
+  } else {
+    const haddr_t addr = H5Dget_offset(set);
+    if (addr != HADDR_UNDEF) out.push_back({addr, H5Dget_storage_size(set), 0});
+    H5Eclear2(H5E_DEFAULT);
+  }
+  return out;
+}
+
 template <class T>
 std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::string& name,
                             std::size_t cols) {
@@ -204,6 +237,19 @@ std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::stri
   std::vector<T> v(s.rows * s.cols);
   if (!v.empty()) {
     if (storage == 0) throw Error(where + ": the dataset has no stored data");
+    // a damaged chunk record must not reach H5Dread: libhdf5 allocates what it says
+    // (fuzzing found 4 GiB), and a chunk with its filters skipped bypasses the checksum
+    const auto parts = stored_parts(set.get(), where);
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      if (parts[k].offset > file_bytes || parts[k].size > file_bytes - parts[k].offset)
+        throw Error(where + ": chunk " + std::to_string(k) + " (" + std::to_string(parts[k].size) +
+                    " bytes at " + std::to_string(parts[k].offset) +
+                    ") lies beyond the end of the file (" + std::to_string(file_bytes) +
+                    " bytes): a damaged chunk index");
+      if (parts[k].filter_mask != 0)
+        throw Error(where + ": chunk " + std::to_string(k) +
+                    " is stored without its Fletcher32 checksum (a damaged chunk record)");
+    }
     if (H5Dread(set.get(), TypeOf<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       fail(where, "cannot read the data (checksum mismatch or damaged file)");
   }
@@ -379,25 +425,7 @@ Shape Group::shape(const std::string& name) const {
 std::vector<std::pair<std::uint64_t, std::uint64_t>> Group::storage(const std::string& name) const {
   Handle set = open_dataset(h_.get(), where(name), name);
   std::vector<std::pair<std::uint64_t, std::uint64_t>> out;
-  Handle dcpl(H5Dget_create_plist(set.get()));
-  if (H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
-    Handle space(H5Dget_space(set.get()));
-    hsize_t n = 0;
-    if (H5Dget_num_chunks(set.get(), space.get(), &n) < 0) fail(where(name), "cannot list chunks");
-    for (hsize_t k = 0; k < n; ++k) {
-      hsize_t offset[2] = {0, 0};
-      unsigned mask = 0;
-      haddr_t addr = 0;
-      hsize_t size = 0;
-      if (H5Dget_chunk_info(set.get(), space.get(), k, offset, &mask, &addr, &size) < 0)
-        fail(where(name), "cannot locate chunk " + std::to_string(k));
-      out.emplace_back(addr, size);
-    }
-  } else {
-    const haddr_t addr = H5Dget_offset(set.get());
-    if (addr != HADDR_UNDEF) out.emplace_back(addr, H5Dget_storage_size(set.get()));
-    H5Eclear2(H5E_DEFAULT);
-  }
+  for (const Stored& c : stored_parts(set.get(), where(name))) out.emplace_back(c.offset, c.size);
   return out;
 }
 

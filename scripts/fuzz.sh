@@ -35,8 +35,10 @@ kill -9 "$pid" 2> /dev/null || true
 wait "$pid" 2> /dev/null || true
 cp "$seed/ckpt/realisation_00000/checkpoint.h5" "$corpus/state/checkpoint.h5"
 
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
 root=$(pwd)
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+# leaks inside libhdf5 on malformed files are the library's (see the file)
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0}
 for target in config state; do
   echo "fuzz_$target: $seconds s"
   args=(-max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1)

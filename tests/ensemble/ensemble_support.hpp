@@ -149,6 +149,17 @@ inline int run_forceline(const std::vector<std::string>& args, const std::string
   return wait_exit(spawn(args, log, extra));
 }
 
+// XORs one byte of a file at `offset` (a damaged payload or header).
+inline void flip_byte(const std::string& path, std::uint64_t offset, char mask = 0x5a) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekg(static_cast<std::streamoff>(offset));
+  char c = 0;
+  f.read(&c, 1);
+  c = static_cast<char>(c ^ mask);
+  f.seekp(static_cast<std::streamoff>(offset));
+  f.write(&c, 1);
+}
+
 inline std::string read_text(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(f), {});

@@ -83,16 +83,6 @@ std::string state0(const std::string& ens) {
   return ens + "/realisation_00000/state.h5";
 }
 
-void flip_byte(const std::string& path, std::uint64_t offset) {
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  f.seekg(static_cast<std::streamoff>(offset));
-  char c = 0;
-  f.read(&c, 1);
-  c = static_cast<char>(c ^ 0x5a);
-  f.seekp(static_cast<std::streamoff>(offset));
-  f.write(&c, 1);
-}
-
 // One bad input: `args` (after "forceline") built in the case folder `dir`; every fragment
 // of `expect` must be in the message ("{dir}" stands for the folder).
 struct BadInput {
@@ -480,7 +470,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
            REQUIRE(!chunks.empty());
            at = chunks.front().first + chunks.front().second / 2;
          }
-         flip_byte(state0(ens), at);
+         test::flip_byte(state0(ens), at);
          return analyse(ens, {});
        },
        {"{dir}/ens/realisation_00000/state.h5: /contacts/fn", "checksum"}},

@@ -306,13 +306,7 @@ TEST_CASE("corrupt checkpoints (truncated, a flipped payload byte) are named, th
       REQUIRE(chunks.size() == 1);
       at = chunks[0].first + chunks[0].second / 2;
     }
-    std::fstream f(flipped, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekg(static_cast<std::streamoff>(at));
-    char c = 0;
-    f.read(&c, 1);
-    c = static_cast<char>(c ^ 0x10);
-    f.seekp(static_cast<std::streamoff>(at));
-    f.write(&c, 1);
+    test::flip_byte(flipped, at, 0x10);
   }
   const std::string bytes_truncated = test::read_text(truncated),
                     bytes_flipped = test::read_text(flipped);

@@ -72,3 +72,27 @@ TEST_CASE("fuzz regression inputs: the state and checkpoint readers") {
   MESSAGE(files.size() << " inputs");
   CHECK(files.size() >= 1);
 }
+
+TEST_CASE("fuzz regression inputs: what the readers say about the ones that found bugs") {
+  const std::string dir = std::string(FORCELINE_SOURCE_DIR) + "/tests/data/fuzz/state/";
+  struct Known {
+    const char* file;
+    const char* expect;
+  };
+  // a chunk record claiming 4 GiB: libhdf5 allocated it inside H5Dread (libFuzzer's
+  // out-of-memory); now refused before the read
+  const Known known[] = {
+      {"checkpoint_chunk_size_4GiB.h5", "lies beyond the end of the file"},
+  };
+  for (const auto& k : known) {
+    INFO(k.file);
+    std::string m;
+    try {
+      (void)ensemble::read_checkpoint(dir + k.file);
+    } catch (const std::exception& e) {
+      m = e.what();
+    }
+    CHECK(m.find(dir + k.file) != std::string::npos);
+    CHECK(m.find(k.expect) != std::string::npos);
+  }
+}

@@ -29,17 +29,6 @@ bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-// XORs one byte of a file at `offset`.
-void flip_byte(const std::string& path, std::uint64_t offset) {
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  f.seekg(static_cast<std::streamoff>(offset));
-  char c = 0;
-  f.read(&c, 1);
-  c = static_cast<char>(c ^ 0x5a);
-  f.seekp(static_cast<std::streamoff>(offset));
-  f.write(&c, 1);
-}
-
 // The middle byte of the first stored chunk of dataset `name`: payload, not metadata.
 std::uint64_t payload_offset(const std::string& file, const std::string& group,
                              const std::string& name) {
@@ -274,7 +263,7 @@ copy(src, dst)
   const Damage damages[] = {
       {"a flipped byte in a dataset's payload (Fletcher32)",
        [](const std::string& bad, Kind, std::size_t) {
-         flip_byte(bad, payload_offset(bad, "particles", "vz"));
+         test::flip_byte(bad, payload_offset(bad, "particles", "vz"));
          return true;
        },
        {"@: /particles/vz", "checksum"}},
@@ -283,7 +272,7 @@ copy(src, dst)
          const std::string bytes = test::read_text(bad);
          const auto at = bytes.find("tiny_box");  // inside the experiment attribute
          REQUIRE(at != std::string::npos);
-         flip_byte(bad, at + 2);
+         test::flip_byte(bad, at + 2);
          return true;
        },
        {"@", "checksum"}},
@@ -476,7 +465,7 @@ copy(src, dst)
   // a damaged payload leaves the header readable: what a summary reads still works
   const std::string flipped = dir + "/flipped_header.h5";
   fs::copy_file(good[0], flipped);
-  flip_byte(flipped, payload_offset(flipped, "particles", "vz"));
+  test::flip_byte(flipped, payload_offset(flipped, "particles", "vz"));
   CHECK(error_of([&] { ensemble::read_state_header(flipped); }).empty());
 }
 

@@ -3,11 +3,13 @@
 // memory file system where there is one. Every input must end in a value or an h5::Error;
 // a state that reads back is also turned into the reducers' contact network. Inputs that
 // crashed once are kept in tests/data/fuzz/state/ and replayed by test_ensemble.
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <string>
@@ -51,5 +53,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)read_checkpoint(path);
   } catch (const std::exception&) {
   }
+  // every file, group, dataset and attribute opened above is closed again
+  // (a leak reported inside libhdf5 is then the library's: tests/fuzz/lsan.supp)
+  if (H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_ALL) != 0) std::abort();
+  // libhdf5 keeps freed blocks on its free lists for reuse; over many inputs of many sizes
+  // they grow past libFuzzer's memory limit, so hand them back after each one
+  H5garbage_collect();
   return 0;
 }
