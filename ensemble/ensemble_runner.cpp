@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <omp.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -184,6 +186,25 @@ struct SnapshotClock {
   bool due(std::int64_t i, double t) const { return has(i) && t + 0.5 * e.model.dt >= target(i); }
 };
 
+// Removes the temporary files (".NAME.tmp.PID.N", write_atomically) of writes cut short by a
+// kill. In a folder other processes may be writing to (DIR itself, shared by shards), only
+// those whose writer is gone: removing a live writer's temporary would fail its rename.
+void remove_temporaries(const fs::path& dir, bool only_dead_writers) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    const std::string name = f.path().filename().string();
+    const auto at = name.find(".tmp.");
+    if (name.size() < 2 || name[0] != '.' || at == std::string::npos) continue;
+    if (only_dead_writers) {
+      const long pid = std::atol(name.c_str() + at + 5);
+      if (pid <= 0 || pid == static_cast<long>(::getpid()) ||
+          !(::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH))
+        continue;
+    }
+    fs::remove(f.path(), ec);
+  }
+}
+
 // An exclusive flock on a lock file for the lifetime of the object: DIR/realisation_K/.lock
 // (tried once: another process runs it) or DIR/.ensemble.lock (waited for: the folder's
 // metadata is read and rewritten under it). The lock dies with its process.
@@ -244,14 +265,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
     cx.display.event(k, "FAILED: " + out.message, true);
     return out;
   }
-  // temporary files of writes cut short by a kill
-  for (const auto& f : fs::directory_iterator(dir)) {
-    const std::string name = f.path().filename().string();
-    if (name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos) {
-      std::error_code ec;
-      fs::remove(f.path(), ec);
-    }
-  }
+  remove_temporaries(dir, false);  // this process holds the folder's lock
 
   std::optional<RealisationRunner> runner;
   double wall_before = 0;
@@ -570,6 +584,7 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   // rewritten under DIR/.ensemble.lock so that concurrent shards do not undo each other.
   const FileLock lock((out / ".ensemble.lock").string(), true);
   nlohmann::json ensemble_meta = nlohmann::json::object();
+  remove_temporaries(out, true);  // a kill while DIR's own files were being written
   if (fs::exists(meta)) ensemble_meta = load_json_file(meta.string());
   int threads_per = o.threads_per_realisation > 0 ? o.threads_per_realisation : e.model.threads;
   if (o.threads_per_realisation <= 0 && ensemble_meta.contains("threads_per_realisation"))

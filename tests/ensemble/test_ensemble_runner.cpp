@@ -299,13 +299,7 @@ TEST_CASE("corrupt checkpoints (truncated, a flipped payload byte) are named, th
       REQUIRE(chunks.size() == 1);
       at = chunks[0].first + chunks[0].second / 2;
     }
-    std::fstream f(flipped, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekg(static_cast<std::streamoff>(at));
-    char c = 0;
-    f.read(&c, 1);
-    c = static_cast<char>(c ^ 0x10);
-    f.seekp(static_cast<std::streamoff>(at));
-    f.write(&c, 1);
+    test::flip_byte(flipped, at, 0x10);
   }
   const std::string bytes_truncated = test::read_text(truncated),
                     bytes_flipped = test::read_text(flipped);
@@ -492,6 +486,7 @@ TEST_CASE(
       {"renamed:checkpoint.h5:3", 1, true, false},  // the third is in place
       {"fill:state.h5:1", 1, true, true},           // the final state half written
       {"rename:state.h5:2", 2, true, true},         // realisation 0 finished before
+      {"rename:ensemble.json:1", 1, false, true},   // DIR's own files (kills at start-up)
   };
   double kept_time[2] = {-1, -1};  // checkpoint times left by fill:3 and renamed:3
   for (const auto& sc : scenarios) {
