@@ -21,6 +21,10 @@ option(FORCELINE_BUILD_BENCH "Build the benchmarks" ON)
 option(FORCELINE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# sqrt without the errno check (nothing reads errno after math calls), and no trapping
+# floating-point exceptions assumed (none is ever enabled): the contact law's loop over a
+# block of pairs then vectorises (core/pair_block.hpp). Neither changes a value.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 if(FORCELINE_NATIVE)
   add_compile_options(-march=native)
 endif()

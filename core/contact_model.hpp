@@ -47,9 +47,12 @@ struct ContactOutput {
 // One contact; `shear` is the history (s), updated in place. `update_history` is false in
 // the setup force call, as in LAMMPS. The Hertz factor sqrt(delta R_eff) multiplies every
 // force term (LAMMPS' convention; sqrt(delta)/2 for two unit spheres).
-template <ContactLaw Law>
-inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c, double* shear,
-                                   bool update_history, double dt) {
+// The kernel with the history switches fixed at compile time (a loop over a block of pairs
+// then has no branch: Simulation::pair_rows); Rescale is p.rescale_history.
+template <ContactLaw Law, bool Update, bool Rescale>
+inline ContactOutput contact_force_fixed(const ContactParams& p, const ContactInput& c,
+                                         double& shear0, double& shear1, double& shear2,
+                                         double dt) {
   const double r = std::sqrt(c.rsq);
   const double rinv = 1.0 / r;
   const double rsqinv = 1.0 / c.rsq;
@@ -80,51 +83,59 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
   const double vtr2 = vt2 - (c.delx * wr3 - c.delz * wr1);
   const double vtr3 = vt3 - (c.dely * wr1 - c.delx * wr2);
 
-  if (update_history) {
-    shear[0] += vtr1 * dt;
-    shear[1] += vtr2 * dt;
-    shear[2] += vtr3 * dt;
+  // the history in registers (a loop over a block of pairs keeps it in vector lanes)
+  double sh0 = shear0, sh1 = shear1, sh2 = shear2;
+  if constexpr (Update) {
+    sh0 += vtr1 * dt;
+    sh1 += vtr2 * dt;
+    sh2 += vtr3 * dt;
   }
   // |s| before the projection; only whether it is zero is used (sqrt(x) == 0 iff x == 0),
   // so the square root is skipped
-  const double shrmag_sq = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
+  const double shrmag_sq = sh0 * sh0 + sh1 * sh1 + sh2 * sh2;
 
   // project the history onto the current tangent plane (no rescaling: gran/*/history)
-  const double rsht = (shear[0] * c.delx + shear[1] * c.dely + shear[2] * c.delz) * rsqinv;
-  if (update_history) {
-    shear[0] -= rsht * c.delx;
-    shear[1] -= rsht * c.dely;
-    shear[2] -= rsht * c.delz;
-    if (p.rescale_history) {
-      const double prj = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+  const double rsht = (sh0 * c.delx + sh1 * c.dely + sh2 * c.delz) * rsqinv;
+  if constexpr (Update) {
+    sh0 -= rsht * c.delx;
+    sh1 -= rsht * c.dely;
+    sh2 -= rsht * c.delz;
+    if constexpr (Rescale) {
+      const double prj = std::sqrt(sh0 * sh0 + sh1 * sh1 + sh2 * sh2);
       const double scale = prj > 0 ? std::sqrt(shrmag_sq) / prj : 0.0;
-      shear[0] *= scale;
-      shear[1] *= scale;
-      shear[2] *= scale;
+      sh0 *= scale;
+      sh1 *= scale;
+      sh2 *= scale;
     }
   }
 
   const double mgt = c.meff * p.gamma_t;
-  double fs1 = -polyhertz * (p.kt * shear[0] + mgt * vtr1);
-  double fs2 = -polyhertz * (p.kt * shear[1] + mgt * vtr2);
-  double fs3 = -polyhertz * (p.kt * shear[2] + mgt * vtr3);
+  double fs1 = -polyhertz * (p.kt * sh0 + mgt * vtr1);
+  double fs2 = -polyhertz * (p.kt * sh1 + mgt * vtr2);
+  double fs3 = -polyhertz * (p.kt * sh2 + mgt * vtr3);
 
-  // Coulomb limit: scale F_t to mu |F_n| and set s consistently
+  // Coulomb limit: scale F_t to mu |F_n| and set s consistently. Written with selects, not
+  // branches, so that a loop over a block of contacts vectorises (Simulation::pair_rows); the
+  // values are those of the branches (the ratio of a lane that does not slip is not used).
   const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
   const double fn = c.mu * std::fabs(ccel * r);
-  if (fs > fn) {
-    if (shrmag_sq != 0.0) {
-      const double ratio = fn / fs;
-      shear[0] = ratio * (shear[0] + mgt * vtr1 / p.kt) - mgt * vtr1 / p.kt;
-      shear[1] = ratio * (shear[1] + mgt * vtr2 / p.kt) - mgt * vtr2 / p.kt;
-      shear[2] = ratio * (shear[2] + mgt * vtr3 / p.kt) - mgt * vtr3 / p.kt;
-      fs1 *= ratio;
-      fs2 *= ratio;
-      fs3 *= ratio;
-    } else {
-      fs1 = fs2 = fs3 = 0.0;
-    }
-  }
+  const bool slip = fs > fn;
+  const bool slip_history = slip & (shrmag_sq != 0.0);
+  const double ratio = fn / fs;
+  const double a1 = mgt * vtr1 / p.kt, a2 = mgt * vtr2 / p.kt, a3 = mgt * vtr3 / p.kt;
+  const double sc0 = ratio * (sh0 + a1) - a1;
+  const double sc1 = ratio * (sh1 + a2) - a2;
+  const double sc2 = ratio * (sh2 + a3) - a3;
+  sh0 = slip_history ? sc0 : sh0;
+  sh1 = slip_history ? sc1 : sh1;
+  sh2 = slip_history ? sc2 : sh2;
+  fs1 = slip ? (slip_history ? fs1 * ratio : 0.0) : fs1;
+  fs2 = slip ? (slip_history ? fs2 * ratio : 0.0) : fs2;
+  fs3 = slip ? (slip_history ? fs3 * ratio : 0.0) : fs3;
+
+  shear0 = sh0;
+  shear1 = sh1;
+  shear2 = sh2;
 
   ContactOutput out;
   out.fx = c.delx * ccel + fs1;
@@ -139,6 +150,17 @@ inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c
   out.fs2 = fs2;
   out.fs3 = fs3;
   return out;
+}
+
+template <ContactLaw Law>
+inline ContactOutput contact_force(const ContactParams& p, const ContactInput& c, double* shear,
+                                   bool update_history, double dt) {
+  double& s0 = shear[0];
+  double& s1 = shear[1];
+  double& s2 = shear[2];
+  if (!update_history) return contact_force_fixed<Law, false, false>(p, c, s0, s1, s2, dt);
+  return p.rescale_history ? contact_force_fixed<Law, true, true>(p, c, s0, s1, s2, dt)
+                           : contact_force_fixed<Law, true, false>(p, c, s0, s1, s2, dt);
 }
 
 // The shear history that gives the tangential force `ft` (on i) at overlap `delta` on a

@@ -175,6 +175,18 @@ void NeighborList::partition(int threads) {
     partition_[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(row);
   }
   partition_[static_cast<std::size_t>(threads)] = static_cast<std::int32_t>(n);
+  // how far past its own rows each thread's partners reach (every pair looked at, not only
+  // the rows' last: rows restored from a checkpoint are not trusted to be sorted)
+  reach_.assign(static_cast<std::size_t>(threads), 0);
+  for (int t = 0; t < threads; ++t) {
+    const auto lo = static_cast<std::size_t>(partition_[static_cast<std::size_t>(t)]);
+    const auto hi = static_cast<std::size_t>(partition_[static_cast<std::size_t>(t) + 1]);
+    std::int32_t r = static_cast<std::int32_t>(hi);
+    if (hi > lo)
+      for (std::int32_t k = cur_.offsets[lo]; k < cur_.offsets[hi]; ++k)
+        r = std::max(r, cur_.j[k] + 1);
+    reach_[static_cast<std::size_t>(t)] = r;
+  }
 }
 
 }  // namespace forceline::core

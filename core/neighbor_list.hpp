@@ -45,12 +45,16 @@ class NeighborList {
 
   // Row ranges with about equal numbers of pairs, one per thread (deterministic).
   std::span<const std::int32_t> row_partition() const { return partition_; }
+  // One past the largest partner index of each thread's rows (at least the part's end): a
+  // thread's force writes beyond its own rows fall in [row_partition()[t + 1], reach[t]).
+  std::span<const std::int32_t> partition_reach() const { return reach_; }
 
  private:
   NeighborRows cur_, old_;
   std::vector<std::vector<std::int32_t>> thread_j_;
   std::vector<std::int32_t> counts_;
   std::vector<std::int32_t> partition_;
+  std::vector<std::int32_t> reach_;
   void partition(int threads);
 };
 

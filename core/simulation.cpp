@@ -199,10 +199,17 @@ bool Simulation::needs_rebuild() const {
 }
 
 template <ContactLaw Law, bool Record, bool Guard>
-void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restrict fx,
-                           double* __restrict fy, double* __restrict fz, double* __restrict tx,
-                           double* __restrict ty, double* __restrict tz, bool update_history,
-                           double& max_ov_out) {
+void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std::size_t split,
+                           double* __restrict far, bool update_history, double& max_ov_out) {
+  // forces and torques of particles below `split` straight into the particle arrays (rows
+  // [begin, end) and their partners up to split belong to this thread alone); of those at or
+  // above it into `far`, six per particle from split on (another thread owns them)
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
   NeighborRows& nb = nlist_.rows();
   // local copies: the force stores below cannot alias them, so they stay in registers
   const ContactParams cp = cfg_.contact;
@@ -229,97 +236,130 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, double* __restric
   double* __restrict s2 = nb.s2.data();
   double max_ov = max_ov_out;
 
-  // Each row in two passes: the separations of all listed pairs (the history of pairs
-  // not touching is zeroed), then the contact law on the touching ones only, in list order
-  // (so the sums are those of a single pass). The touching test is a coin flip in a packing
-  // listed with a skin; as a branch it mispredicts about half the time.
-  constexpr std::int32_t kChunk = 64;
-  double gx[kChunk], gy[kChunk], gz[kChunk], grsq[kChunk];
-  std::int32_t touching[kChunk];
-  for (std::size_t i = begin; i < end; ++i) {
-    const double xi = x[i], yi = y[i], zi = z[i];
-    const double radi = rad[i], mi = mass[i];
-    const bool frozen_i = flags[i] & kFrozen;
-    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    for (std::int32_t kb = off[i], ke = off[i + 1]; kb < ke; kb += kChunk) {
-      const std::int32_t kn = std::min(ke - kb, kChunk);
-      std::int32_t m = 0;
-      for (std::int32_t q = 0; q < kn; ++q) {
-        const std::int32_t k = kb + q;
-        const auto j = static_cast<std::size_t>(nj[k]);
+  // The rows in blocks of up to kCapacity touching pairs: (1) the separations of the listed
+  // pairs from (i, k) on, the touching ones appended to the block without a branch (the
+  // touching test is a coin flip in a packing listed with a skin; as a branch it mispredicts
+  // about half the time) and the history of the others zeroed; (2) their velocities and
+  // masses; (3) the contact law on the whole block in one vectorised loop; (4) the forces
+  // scattered in list order, row i's own sum added when its last pair has been scattered:
+  // the additions of a pair-by-pair loop, in its order, so the result does not change.
+  constexpr int C = PairBlock::kCapacity;
+  std::size_t i = begin;
+  std::int32_t k = begin < end ? off[begin] : 0;
+  std::size_t open = begin;  // the row whose own sums are being accumulated
+  double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+  const auto close_rows_before = [&](std::size_t row) {
+    for (; open < row; ++open) {
+      fx[open] += fxi;
+      fy[open] += fyi;
+      fz[open] += fzi;
+      tx[open] += txi;
+      ty[open] += tyi;
+      tz[open] += tzi;
+      fxi = fyi = fzi = txi = tyi = tzi = 0;
+    }
+  };
+  while (i < end) {
+    int m = 0;
+    while (i < end && m < C) {
+      const double xi = x[i], yi = y[i], zi = z[i], radi = rad[i];
+      const std::int32_t ke = off[i + 1];
+      for (const std::int32_t stop = std::min(ke, k + (C - m)); k < stop; ++k) {
+        const std::int32_t j = nj[k];
         const double dx = separation(xi, x[j], L[0], per[0]);
         const double dy = separation(yi, y[j], L[1], per[1]);
         const double dz = separation(zi, z[j], L[2], per[2]);
         const double rsq = dx * dx + dy * dy + dz * dz;
         const double radsum = radi + rad[j];
-        gx[q] = dx;
-        gy[q] = dy;
-        gz[q] = dz;
-        grsq[q] = rsq;
         const bool touch = !(rsq >= radsum * radsum);
-        touching[m] = q;
+        b.k[m] = k;
+        b.i[m] = static_cast<std::int32_t>(i);
+        b.j[m] = j;
+        b.dx[m] = dx;
+        b.dy[m] = dy;
+        b.dz[m] = dz;
+        b.rsq[m] = rsq;
+        b.radsum[m] = radsum;
         m += touch;
         s0[k] = touch ? s0[k] : 0.0;
         s1[k] = touch ? s1[k] : 0.0;
         s2[k] = touch ? s2[k] : 0.0;
       }
-      for (std::int32_t u = 0; u < m; ++u) {
-        const std::int32_t q = touching[u];
-        const std::int32_t k = kb + q;
-        const auto j = static_cast<std::size_t>(nj[k]);
+      if (k == ke) ++i;  // else the block is full in the middle of row i
+    }
+    for (int u = 0; u < m; ++u) {
+      const auto ri = static_cast<std::size_t>(b.i[u]);
+      const auto rj = static_cast<std::size_t>(b.j[u]);
+      const auto kk = static_cast<std::size_t>(b.k[u]);
+      const double radi = rad[ri], radj = rad[rj];
+      b.radi[u] = radi;
+      b.radj[u] = radj;
+      b.vr1[u] = vx[ri] - vx[rj];
+      b.vr2[u] = vy[ri] - vy[rj];
+      b.vr3[u] = vz[ri] - vz[rj];
+      b.ws1[u] = radi * wx[ri] + radj * wx[rj];
+      b.ws2[u] = radi * wy[ri] + radj * wy[rj];
+      b.ws3[u] = radi * wz[ri] + radj * wz[rj];
+      const double mi = mass[ri], mj = mass[rj];
+      double meff = mi * mj / (mi + mj);
+      if (flags[ri] & kFrozen) meff = mj;
+      if (flags[rj] & kFrozen) meff = mi;
+      b.meff[u] = meff;
+      b.s0[u] = s0[kk];
+      b.s1[u] = s1[kk];
+      b.s2[u] = s2[kk];
+    }
+    contact_block<Law>(cp, b, m, update_history, dt);
+    for (int u = 0; u < m; ++u) {
+      const auto ri = static_cast<std::size_t>(b.i[u]);
+      const auto rj = static_cast<std::size_t>(b.j[u]);
+      const auto kk = static_cast<std::size_t>(b.k[u]);
+      close_rows_before(ri);
+      s0[kk] = b.s0[u];
+      s1[kk] = b.s1[u];
+      s2[kk] = b.s2[u];
+      const double radi = b.radi[u], radj = b.radj[u];
+      fxi += b.fx[u];
+      fyi += b.fy[u];
+      fzi += b.fz[u];
+      txi -= radi * b.t1[u];
+      tyi -= radi * b.t2[u];
+      tzi -= radi * b.t3[u];
+      if (rj < split) {
+        fx[rj] -= b.fx[u];
+        fy[rj] -= b.fy[u];
+        fz[rj] -= b.fz[u];
+        tx[rj] -= radj * b.t1[u];
+        ty[rj] -= radj * b.t2[u];
+        tz[rj] -= radj * b.t3[u];
+      } else {
+        double* __restrict d = far + 6 * (rj - split);
+        d[0] -= b.fx[u];
+        d[1] -= b.fy[u];
+        d[2] -= b.fz[u];
+        d[3] -= radj * b.t1[u];
+        d[4] -= radj * b.t2[u];
+        d[5] -= radj * b.t3[u];
+      }
+      // the guard: one max per contact here; the pair is found only when it trips
+      if constexpr (Guard) max_ov = std::max(max_ov, b.radsum[u] - b.r[u]);
+      if constexpr (Record) {
         ContactInput c;
-        c.delx = gx[q];
-        c.dely = gy[q];
-        c.delz = gz[q];
-        c.rsq = grsq[q];
-        const double radj = rad[j];
-        c.radsum = radi + radj;
-        c.hertz_a = radi;
-        c.hertz_b = radj;
-        c.hertz_den = c.radsum;
-        c.vr1 = vx[i] - vx[j];
-        c.vr2 = vy[i] - vy[j];
-        c.vr3 = vz[i] - vz[j];
-        c.ws1 = radi * wx[i] + radj * wx[j];
-        c.ws2 = radi * wy[i] + radj * wy[j];
-        c.ws3 = radi * wz[i] + radj * wz[j];
-        const double mj = mass[j];
-        c.meff = mi * mj / (mi + mj);
-        if (frozen_i) c.meff = mj;
-        if (flags[j] & kFrozen) c.meff = mi;
-        c.mu = cp.mu;
-        double sh[3] = {s0[k], s1[k], s2[k]};
-        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, dt);
-        s0[k] = sh[0];
-        s1[k] = sh[1];
-        s2[k] = sh[2];
-        fxi += o.fx;
-        fyi += o.fy;
-        fzi += o.fz;
-        txi -= radi * o.tor1;
-        tyi -= radi * o.tor2;
-        tzi -= radi * o.tor3;
-        fx[j] -= o.fx;
-        fy[j] -= o.fy;
-        fz[j] -= o.fz;
-        tx[j] -= radj * o.tor1;
-        ty[j] -= radj * o.tor2;
-        tz[j] -= radj * o.tor3;
-        // the guard: one max per contact here; the pair is found only when it trips
-        if constexpr (Guard) max_ov = std::max(max_ov, c.radsum - o.r);
-        if constexpr (Record) {
-          contacts_[static_cast<std::size_t>(k)] =
-              make_contact(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), -1, c, o);
-        }
+        c.delx = b.dx[u];
+        c.dely = b.dy[u];
+        c.delz = b.dz[u];
+        c.radsum = b.radsum[u];
+        ContactOutput o;
+        o.r = b.r[u];
+        o.ccel = b.ccel[u];
+        o.fs1 = b.fs1[u];
+        o.fs2 = b.fs2[u];
+        o.fs3 = b.fs3[u];
+        contacts_[kk] = make_contact(b.i[u], b.j[u], -1, c, o);
       }
     }
-    fx[i] += fxi;
-    fy[i] += fyi;
-    fz[i] += fzi;
-    tx[i] += txi;
-    ty[i] += tyi;
-    tz[i] += tzi;
   }
+  close_rows_before(end);
   max_ov_out = max_ov;
 }
 
@@ -329,50 +369,45 @@ void Simulation::pair_forces(bool update_history) {
   const int T = cfg_.threads;
   if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
   max_overlap_ = 0.0;
+  if (pair_blocks_.size() < static_cast<std::size_t>(T)) pair_blocks_.resize(static_cast<std::size_t>(T));
   // the guard's overlap tracking is compiled out of the loop when it is off
   const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
                                : &Simulation::pair_rows<Law, Record, false>;
   if (T == 1) {
-    (this->*rows)(0, n, p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(),
-                  p_.tz.data(), update_history, max_overlap_);
+    (this->*rows)(0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
     thread_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
     double* tmax = thread_max_ov_.data();
     const auto part = nlist_.row_partition();
+    const auto reach = nlist_.partition_reach();
 #pragma omp parallel num_threads(T)
     {
-      const int t = omp_get_thread_num();
-      double* b[6];
-      if (t == 0) {
-        b[0] = p_.fx.data();
-        b[1] = p_.fy.data();
-        b[2] = p_.fz.data();
-        b[3] = p_.tx.data();
-        b[4] = p_.ty.data();
-        b[5] = p_.tz.data();
-      } else {
-        auto& buf = thread_buf_[static_cast<std::size_t>(t)];
-        buf.assign(6 * n, 0.0);
-        for (int c = 0; c < 6; ++c) b[c] = buf.data() + static_cast<std::size_t>(c) * n;
-      }
-      (this->*rows)(static_cast<std::size_t>(part[static_cast<std::size_t>(t)]),
-                    static_cast<std::size_t>(part[static_cast<std::size_t>(t) + 1]), b[0], b[1],
-                    b[2], b[3], b[4], b[5], update_history, tmax[static_cast<std::size_t>(t)]);
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      // thread t writes its own particles [part[t], part[t + 1]) directly and buffers what
+      // it adds to later threads' particles, [part[t + 1], reach[t]): only that stretch is
+      // cleared and summed, not 6 n values per thread
+      const auto split = static_cast<std::size_t>(part[t + 1]);
+      auto& buf = thread_buf_[t];
+      const std::size_t len = 6 * (static_cast<std::size_t>(reach[t]) - split);
+      if (buf.size() < len) buf.resize(len);  // grows only when the partners reach further
+      std::fill(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(len), 0.0);
+      (this->*rows)(static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
+                    update_history, tmax[t]);
 #pragma omp barrier
-      // reduce in thread order: deterministic for a fixed thread count
-      const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
-      const std::size_t hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+      // each thread adds the earlier threads' contributions to its own particles, in thread
+      // order: deterministic for a fixed thread count
+      const auto lo = static_cast<std::size_t>(part[t]);
+      const auto hi = static_cast<std::size_t>(part[t + 1]);
       double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(),
                       p_.tx.data(), p_.ty.data(), p_.tz.data()};
-      for (int u = 1; u < T; ++u) {
-        const double* src = thread_buf_[static_cast<std::size_t>(u)].data();
-        for (int c = 0; c < 6; ++c) {
-          const double* s = src + static_cast<std::size_t>(c) * n;
-          double* d = f[c];
-          for (std::size_t i = lo; i < hi; ++i) d[i] += s[i];
-        }
+      for (std::size_t u = 0; u < t; ++u) {
+        const auto from = static_cast<std::size_t>(part[u + 1]);
+        const auto to = std::min(hi, static_cast<std::size_t>(reach[u]));
+        const double* src = thread_buf_[u].data();
+        for (std::size_t i = std::max(lo, from); i < to; ++i)
+          for (std::size_t c = 0; c < 6; ++c) f[c][i] += src[6 * (i - from) + c];
       }
     }
     for (int t = 0; t < T; ++t)

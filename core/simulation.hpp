@@ -14,6 +14,7 @@
 #include "core/cell_grid.hpp"
 #include "core/contact_model.hpp"
 #include "core/neighbor_list.hpp"
+#include "core/pair_block.hpp"
 #include "core/particles.hpp"
 #include "core/timers.hpp"
 #include "core/walls.hpp"
@@ -134,9 +135,8 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
   template <ContactLaw Law, bool Record, bool Guard>
-  void pair_rows(std::size_t begin, std::size_t end, double* __restrict fx, double* __restrict fy,
-                 double* __restrict fz, double* __restrict tx, double* __restrict ty,
-                 double* __restrict tz, bool update_history, double& max_ov);
+  void pair_rows(std::size_t begin, std::size_t end, PairBlock& block, std::size_t split,
+                 double* __restrict far, bool update_history, double& max_ov);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
@@ -154,7 +154,8 @@ class Simulation {
   std::vector<std::int32_t> prev_index_;
   std::vector<std::int32_t> order_scratch_;
   std::vector<unsigned char> scratch_;
-  std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque (6 x n), t >= 1
+  std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
+  std::vector<PairBlock> pair_blocks_;               // per-thread block of touching pairs
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
   std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap

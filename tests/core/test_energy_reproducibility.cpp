@@ -127,19 +127,24 @@ bool bitwise_equal(const core::Particles& a, const core::Particles& b) {
 
 }  // namespace
 
-TEST_CASE("same input and thread count give bitwise the same state (1 and 2 threads)") {
-  for (int threads : {1, 2}) {
+TEST_CASE("same input and thread count give bitwise the same state (1, 2 and 3 threads)") {
+  // 3 threads: the middle one both receives the first's forces on its particles and sends
+  // its own to the last's (Simulation::pair_forces' buffers past a thread's rows)
+  for (int threads : {1, 2, 3}) {
     const core::Particles a = deposit_run(threads);
     const core::Particles b = deposit_run(threads);
     CHECK_MESSAGE(bitwise_equal(a, b), "threads = " << threads);
   }
   // 1 and 2 threads sum forces in a different order: equal to round-off, not bitwise
-  const core::Particles a = deposit_run(1), b = deposit_run(2);
-  double worst = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::size_t k = test::index_of(b, a.id[i]);
-    worst = std::max(worst, std::fabs(a.z[i] - b.z[k]));
+  const core::Particles a = deposit_run(1);
+  for (int threads : {2, 3}) {
+    const core::Particles b = deposit_run(threads);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::size_t k = test::index_of(b, a.id[i]);
+      worst = std::max(worst, std::fabs(a.z[i] - b.z[k]));
+    }
+    MESSAGE("max |z(1 thread) - z(" << threads << " threads)| after 3000 steps: " << worst);
+    CHECK(worst < 1e-6);  // chaotic growth of round-off over 0.3 time units stays tiny
   }
-  MESSAGE("max |z(1 thread) - z(2 threads)| after 3000 steps: " << worst);
-  CHECK(worst < 1e-6);  // chaotic growth of round-off over 0.3 time units stays tiny
 }

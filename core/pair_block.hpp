@@ -1,0 +1,80 @@
+#pragma once
+// A block of touching particle pairs in structure-of-arrays form, and the contact law applied
+// to all of them in one loop that the compiler vectorises (two lanes with the default x86-64
+// flags, four or eight with -march=native). The force loop (Simulation::pair_rows) gathers
+// the touching pairs of consecutive rows into a block, runs the law on the block, then
+// scatters the forces in list order, so the sums, and therefore the results, are bitwise
+// those of a loop that applies the law pair by pair.
+#include <cstdint>
+
+#include "core/contact_model.hpp"
+
+namespace forceline::core {
+
+struct PairBlock {
+  static constexpr int kCapacity = 64;  // 64 pairs x 30 arrays: 15 KiB, inside L1
+  // where the pair is: list slot, row particle i, partner j
+  alignas(64) std::int32_t k[kCapacity], i[kCapacity], j[kCapacity];
+  // the law's inputs (ContactInput; R_i and R_j are also Hertz' a and b) and the history
+  alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity], rsq[kCapacity];
+  alignas(64) double radi[kCapacity], radj[kCapacity], radsum[kCapacity];
+  alignas(64) double vr1[kCapacity], vr2[kCapacity], vr3[kCapacity];
+  alignas(64) double ws1[kCapacity], ws2[kCapacity], ws3[kCapacity], meff[kCapacity];
+  alignas(64) double s0[kCapacity], s1[kCapacity], s2[kCapacity];
+  // its outputs (ContactOutput)
+  alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
+  alignas(64) double t1[kCapacity], t2[kCapacity], t3[kCapacity];
+  alignas(64) double r[kCapacity], ccel[kCapacity];
+  alignas(64) double fs1[kCapacity], fs2[kCapacity], fs3[kCapacity];
+};
+
+// The contact law on pairs [0, m) of the block (particle-particle: friction p.mu).
+template <ContactLaw Law, bool Update, bool Rescale>
+inline void contact_block_fixed(const ContactParams& p, PairBlock& b, int m, double dt) {
+#pragma omp simd
+  for (int u = 0; u < m; ++u) {
+    ContactInput c;
+    c.delx = b.dx[u];
+    c.dely = b.dy[u];
+    c.delz = b.dz[u];
+    c.rsq = b.rsq[u];
+    c.radsum = b.radsum[u];
+    c.hertz_a = b.radi[u];
+    c.hertz_b = b.radj[u];
+    c.hertz_den = b.radsum[u];
+    c.vr1 = b.vr1[u];
+    c.vr2 = b.vr2[u];
+    c.vr3 = b.vr3[u];
+    c.ws1 = b.ws1[u];
+    c.ws2 = b.ws2[u];
+    c.ws3 = b.ws3[u];
+    c.meff = b.meff[u];
+    c.mu = p.mu;
+    const ContactOutput o =
+        contact_force_fixed<Law, Update, Rescale>(p, c, b.s0[u], b.s1[u], b.s2[u], dt);
+    b.fx[u] = o.fx;
+    b.fy[u] = o.fy;
+    b.fz[u] = o.fz;
+    b.t1[u] = o.tor1;
+    b.t2[u] = o.tor2;
+    b.t3[u] = o.tor3;
+    b.r[u] = o.r;
+    b.ccel[u] = o.ccel;
+    b.fs1[u] = o.fs1;
+    b.fs2[u] = o.fs2;
+    b.fs3[u] = o.fs3;
+  }
+}
+
+template <ContactLaw Law>
+inline void contact_block(const ContactParams& p, PairBlock& b, int m, bool update_history,
+                          double dt) {
+  if (!update_history)
+    contact_block_fixed<Law, false, false>(p, b, m, dt);
+  else if (p.rescale_history)
+    contact_block_fixed<Law, true, true>(p, b, m, dt);
+  else
+    contact_block_fixed<Law, true, false>(p, b, m, dt);
+}
+
+}  // namespace forceline::core
