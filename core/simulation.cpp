@@ -188,14 +188,22 @@ void Simulation::rebuild() {
 bool Simulation::needs_rebuild() const {
   if (force_rebuild_) return true;
   const double thr = 0.25 * cfg_.skin * cfg_.skin;  // moved more than half the skin
-  const std::size_t n = p_.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p_.x[i] - ref_[0][i];
-    const double dy = p_.y[i] - ref_[1][i];
-    const double dz = p_.z[i] - ref_[2][i];
-    if (!(dx * dx + dy * dy + dz * dz <= thr)) return true;  // also catches NaN
-  }
-  return false;
+  // one flag per thread (no shared write in the loop), each chunk stops at its first mover
+  const int T = cfg_.threads;
+  auto& moved = moved_;
+  moved.assign(static_cast<std::size_t>(T), 0);  // allocates only the first time
+  parallel_chunks(T, p_.size(), [&](int t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double dx = p_.x[i] - ref_[0][i];
+      const double dy = p_.y[i] - ref_[1][i];
+      const double dz = p_.z[i] - ref_[2][i];
+      if (!(dx * dx + dy * dy + dz * dz <= thr)) {  // also catches NaN
+        moved[static_cast<std::size_t>(t)] = 1;
+        return;
+      }
+    }
+  });
+  return std::any_of(moved.begin(), moved.end(), [](char c) { return c != 0; });
 }
 
 template <ContactLaw Law, bool Record, bool Guard>
@@ -373,7 +381,14 @@ void Simulation::pair_forces(bool update_history) {
   // the guard's overlap tracking is compiled out of the loop when it is off
   const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
                                : &Simulation::pair_rows<Law, Record, false>;
+  // zeroes [lo, hi) of the forces and torques
+  const auto clear = [this](std::size_t lo, std::size_t hi) {
+    for (auto* f : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz})
+      std::fill(f->begin() + static_cast<std::ptrdiff_t>(lo),
+                f->begin() + static_cast<std::ptrdiff_t>(hi), 0.0);
+  };
   if (T == 1) {
+    clear(0, n);
     (this->*rows)(0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
@@ -393,6 +408,7 @@ void Simulation::pair_forces(bool update_history) {
       const std::size_t len = 6 * (static_cast<std::size_t>(reach[t]) - split);
       if (buf.size() < len) buf.resize(len);  // grows only when the partners reach further
       std::fill(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(len), 0.0);
+      clear(static_cast<std::size_t>(part[t]), split);  // only this thread writes these
       (this->*rows)(static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
                     update_history, tmax[t]);
 #pragma omp barrier
@@ -519,13 +535,7 @@ void Simulation::body_forces() {
 void Simulation::compute_forces(bool update_history) {
   const std::size_t n = p_.size();
   {
-    ScopedPhase sp(timers_, Phase::pair);
-    std::fill(p_.fx.begin(), p_.fx.end(), 0.0);
-    std::fill(p_.fy.begin(), p_.fy.end(), 0.0);
-    std::fill(p_.fz.begin(), p_.fz.end(), 0.0);
-    std::fill(p_.tx.begin(), p_.tx.end(), 0.0);
-    std::fill(p_.ty.begin(), p_.ty.end(), 0.0);
-    std::fill(p_.tz.begin(), p_.tz.end(), 0.0);
+    ScopedPhase sp(timers_, Phase::pair);  // pair_forces zeroes the forces first
     const bool hertz = cfg_.contact.law == ContactLaw::hertz;
     if (record_) {
       hertz ? pair_forces<ContactLaw::hertz, true>(update_history)
@@ -547,15 +557,17 @@ void Simulation::compute_forces(bool update_history) {
             : wall_forces<ContactLaw::hooke, false>(update_history);
     }
     // 2-D mode: no force out of the x-z plane, no spin about x or z
-    for (std::size_t i = 0; i < n; ++i)
-      if (p_.flags[i] & kPlanar) {
-        p_.fy[i] = 0.0;
-        p_.tx[i] = 0.0;
-        p_.tz[i] = 0.0;
-        p_.vy[i] = 0.0;
-        p_.wx[i] = 0.0;
-        p_.wz[i] = 0.0;
-      }
+    parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        if (p_.flags[i] & kPlanar) {
+          p_.fy[i] = 0.0;
+          p_.tx[i] = 0.0;
+          p_.tz[i] = 0.0;
+          p_.vy[i] = 0.0;
+          p_.wx[i] = 0.0;
+          p_.wz[i] = 0.0;
+        }
+    });
   }
   record_ = false;
   check_guard();

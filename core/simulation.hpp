@@ -155,6 +155,7 @@ class Simulation {
   std::vector<std::int32_t> order_scratch_;
   std::vector<unsigned char> scratch_;
   std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
+  mutable std::vector<char> moved_;                  // needs_rebuild's per-thread flags
   std::vector<PairBlock> pair_blocks_;               // per-thread block of touching pairs
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
