@@ -75,6 +75,12 @@ class Display {
     draw(true);
   }
 
+  // a line about the whole ensemble
+  void note(const std::string& text) {
+    std::lock_guard<std::mutex> g(m_);
+    emit(text);
+  }
+
   void update(std::int64_t k, const std::string& line) {
     std::lock_guard<std::mutex> g(m_);
     auto& r = running_[k];
@@ -656,6 +662,11 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
       o.progress_mode < 0 ? (o.progress && isatty(fileno(o.progress))) : o.progress_mode == 1;
   Display display(o.progress ? o.progress : stderr, tty, o.log_interval, e.name, todo.size(),
                   ks.size() - todo.size(), concurrent);
+  if (o.realisations > 0 && n > o.realisations)
+    display.note(o.out + " already holds " + std::to_string(n) + " realisations (" +
+                 (out / "ensemble.json").string() + "); an ensemble never shrinks, so all " +
+                 std::to_string(n) + " are run, not --realisations " +
+                 std::to_string(o.realisations));
   for (const auto& oc : outcomes)
     if (oc.status == RealisationOutcome::Status::failed)
       display.event(oc.index, "FAILED: " + oc.message);

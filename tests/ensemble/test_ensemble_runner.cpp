@@ -128,6 +128,20 @@ TEST_CASE("the reference ensemble: every realisation static, a summary, an exper
   CHECK(nlohmann::json::parse(test::read_text(out + "/experiment.json")) == test::tiny_box());
 }
 
+TEST_CASE("--realisations below an ensemble's count says so and runs (here: skips) all") {
+  const std::string base = test::scratch("ens_fewer_" + std::to_string(getpid()));
+  ScratchOwner owner{base};
+  const std::string out = base + "/out";
+  fs::copy(reference(), out, fs::copy_options::recursive);
+  auto o = options(out + "/experiment.json", out, 1);
+  o.realisations = 2;
+  const auto rep = run(o);
+  CHECK(rep.skipped == kN);  // the four finished ones, none dropped
+  const std::string log = test::read_text(out + ".log");
+  CHECK_MESSAGE(contains(log, "already holds 4 realisations"), log);
+  CHECK(contains(log, "not --realisations 2"));
+}
+
 TEST_CASE(
     "two at a time with checkpoints every 0.3 time units, and in two shards: bitwise identical") {
   const std::string base = test::scratch("ens_two_at_a_time");
