@@ -36,7 +36,9 @@ wait "$pid" 2> /dev/null || true
 cp "$seed/ckpt/realisation_00000/checkpoint.h5" "$corpus/state/checkpoint.h5"
 
 root=$(pwd)
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+# an impossible malloc (a damaged size field in a file) returns NULL, as glibc's does, and
+# libhdf5 reports it; ASan's allocator would abort instead
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
 # leaks inside libhdf5 on malformed files are the library's (see the file)
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0}
 for target in config state; do

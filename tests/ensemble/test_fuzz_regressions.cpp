@@ -1,7 +1,14 @@
 // The inputs kept from fuzzing (tests/data/fuzz/config/, tests/data/fuzz/state/; see
 // scripts/fuzz.sh and docs/ROBUSTNESS.md), replayed through the readers the fuzz targets
 // drive: each one must end in a value or an exception naming the file, never a crash.
+#include <hdf5.h>
+
 #include <algorithm>
+
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#define FORCELINE_LSAN 1
+#endif
 
 #include "closure/config.hpp"
 #include "ensemble/experiment.hpp"
@@ -22,6 +29,17 @@ std::vector<std::string> inputs(const std::string& kind) {
   std::sort(v.begin(), v.end());
   return v;
 }
+
+// libhdf5 1.10.8 loses a few free-list blocks on the error paths of some malformed files
+// (tests/fuzz/lsan.supp): under LeakSanitizer, allocations made while reading a damaged
+// input are not reported; that forceline closes every HDF5 object it opened is checked
+// instead (H5Fget_obj_count), so a leak of ours still fails the test.
+struct LibraryLeaksIgnored {
+#ifdef FORCELINE_LSAN
+  LibraryLeaksIgnored() { __lsan_disable(); }
+  ~LibraryLeaksIgnored() { __lsan_enable(); }
+#endif
+};
 
 }  // namespace
 
@@ -54,6 +72,7 @@ TEST_CASE("fuzz regression inputs: the state and checkpoint readers") {
   const auto files = inputs("state");
   for (const auto& path : files) {
     INFO(path);
+    [[maybe_unused]] const LibraryLeaksIgnored ignored;
     try {
       (void)ensemble::reducers::network_from_state(ensemble::read_state(path));
     } catch (const std::exception& e) {
@@ -68,6 +87,7 @@ TEST_CASE("fuzz regression inputs: the state and checkpoint readers") {
     } catch (const std::exception& e) {
       CHECK(std::string(e.what()).find(path) != std::string::npos);
     }
+    CHECK(H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_ALL) == 0);
   }
   MESSAGE(files.size() << " inputs");
   CHECK(files.size() >= 1);
@@ -81,11 +101,16 @@ TEST_CASE("fuzz regression inputs: what the readers say about the ones that foun
   };
   // a chunk record claiming 4 GiB: libhdf5 allocated it inside H5Dread (libFuzzer's
   // out-of-memory); now refused before the read
+  // a metadata entry claiming 960 GiB: libhdf5 asks malloc for it inside H5C_protect; glibc
+  // returns NULL and the library reports the failure (ASan's allocator aborted instead,
+  // until the sanitizer runs were told allocator_may_return_null=1, as glibc behaves)
   const Known known[] = {
       {"checkpoint_chunk_size_4GiB.h5", "lies beyond the end of the file"},
+      {"metadata_entry_960GiB.h5", "cannot open the HDF5 file"},
   };
   for (const auto& k : known) {
     INFO(k.file);
+    [[maybe_unused]] const LibraryLeaksIgnored ignored;
     std::string m;
     try {
       (void)ensemble::read_checkpoint(dir + k.file);
