@@ -42,8 +42,16 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
 # leaks inside libhdf5 on malformed files are the library's (see the file)
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0}
 for target in config state; do
-  echo "fuzz_$target: $seconds s"
-  args=(-max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1)
+  echo "fuzz_$target: ${FORCELINE_FUZZ_RUNS:+runs $FORCELINE_FUZZ_RUNS from seed 1, or }$seconds s"
+  args=(-timeout=20 -rss_limit_mb=2048 -print_final_stats=1)
+  if [ -n "${FORCELINE_FUZZ_RUNS:-}" ]; then
+    read -r runs_config runs_state <<< "$FORCELINE_FUZZ_RUNS"
+    runs=$runs_config
+    [ "$target" = state ] && runs=$runs_state
+    args+=(-seed=1 -runs="$runs")
+  else
+    args+=(-max_total_time="$seconds")
+  fi
   [ "$target" = config ] && args+=(-dict="$root/tests/fuzz/json.dict")
   dirs=("$root/$corpus/$target")
   [ -d "tests/data/fuzz/$target" ] && dirs+=("$root/tests/data/fuzz/$target")
