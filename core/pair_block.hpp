@@ -28,28 +28,34 @@ struct PairBlock {
   alignas(64) double fs1[kCapacity], fs2[kCapacity], fs3[kCapacity];
 };
 
+// Pair u of the block as the law's input (friction mu).
+inline ContactInput pair_input(const PairBlock& b, int u, double mu) {
+  ContactInput c;
+  c.delx = b.dx[u];
+  c.dely = b.dy[u];
+  c.delz = b.dz[u];
+  c.rsq = b.rsq[u];
+  c.radsum = b.radsum[u];
+  c.hertz_a = b.radi[u];
+  c.hertz_b = b.radj[u];
+  c.hertz_den = b.radsum[u];
+  c.vr1 = b.vr1[u];
+  c.vr2 = b.vr2[u];
+  c.vr3 = b.vr3[u];
+  c.ws1 = b.ws1[u];
+  c.ws2 = b.ws2[u];
+  c.ws3 = b.ws3[u];
+  c.meff = b.meff[u];
+  c.mu = mu;
+  return c;
+}
+
 // The contact law on pairs [0, m) of the block (particle-particle: friction p.mu).
 template <ContactLaw Law, bool Update, bool Rescale>
 inline void contact_block_fixed(const ContactParams& p, PairBlock& b, int m, double dt) {
 #pragma omp simd
   for (int u = 0; u < m; ++u) {
-    ContactInput c;
-    c.delx = b.dx[u];
-    c.dely = b.dy[u];
-    c.delz = b.dz[u];
-    c.rsq = b.rsq[u];
-    c.radsum = b.radsum[u];
-    c.hertz_a = b.radi[u];
-    c.hertz_b = b.radj[u];
-    c.hertz_den = b.radsum[u];
-    c.vr1 = b.vr1[u];
-    c.vr2 = b.vr2[u];
-    c.vr3 = b.vr3[u];
-    c.ws1 = b.ws1[u];
-    c.ws2 = b.ws2[u];
-    c.ws3 = b.ws3[u];
-    c.meff = b.meff[u];
-    c.mu = p.mu;
+    const ContactInput c = pair_input(b, u, p.mu);
     const ContactOutput o =
         contact_force_fixed<Law, Update, Rescale>(p, c, b.s0[u], b.s1[u], b.s2[u], dt);
     b.fx[u] = o.fx;

@@ -352,11 +352,7 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
       // the guard: one max per contact here; the pair is found only when it trips
       if constexpr (Guard) max_ov = std::max(max_ov, b.radsum[u] - b.r[u]);
       if constexpr (Record) {
-        ContactInput c;
-        c.delx = b.dx[u];
-        c.dely = b.dy[u];
-        c.delz = b.dz[u];
-        c.radsum = b.radsum[u];
+        const ContactInput c = pair_input(b, u, cp.mu);
         ContactOutput o;
         o.r = b.r[u];
         o.ccel = b.ccel[u];
