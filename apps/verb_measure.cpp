@@ -11,20 +11,23 @@
 #include "apps/verbs.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/measures.hpp"
+#include "ensemble/state_file.hpp"
 
 namespace forceline::apps {
 
 namespace {
 const char* kHelp =
-    R"(usage: forceline measure DUMP --experiment EXPERIMENT.json [--frozen-types T[,T...]]
-                         [--lammps-log LOG]
+    R"(usage: forceline measure DUMP|STATE.h5 --experiment EXPERIMENT.json
+                         [--frozen-types T[,T...]] [--lammps-log LOG]
 
-Reads the last frame of the LAMMPS dump DUMP (forceline's own dumps too), rebuilds the
-experiment's model around its particles (atoms of the frozen types, default 2, are the
-bumpy base and walls), records the contact network and prints N, the packing fraction,
-the mean coordination number with and without rattlers and, for piles, the angle of
-repose, as `forceline deposit` does. With --lammps-log, also the steps and the wall time
-of the run (the sum of LAMMPS' "Loop time" lines).
+Reads the last frame of the LAMMPS dump DUMP (forceline's own dumps too), or a forceline
+state file (state.h5, snapshot_SSSS.h5, with its frozen grains), rebuilds the experiment's
+model around its particles (atoms of the frozen types, default 2, are the bumpy base and
+walls), records the contact network and prints N, the packing fraction, the mean
+coordination number with and without rattlers and, for piles, the angle of repose, as
+`forceline deposit` does, so that both codes' packings are measured by one rule. With
+--lammps-log, also the steps and the wall time of the run (the sum of LAMMPS' "Loop time"
+lines); for a state file, the steps and wall time it records.
 )";
 
 std::vector<int> parse_types(const std::string& s) {
@@ -40,6 +43,13 @@ std::vector<int> parse_types(const std::string& s) {
   }
   if (t.empty()) throw std::invalid_argument("--frozen-types needs at least one type");
   return t;
+}
+
+bool is_hdf5(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char sig[8] = {};
+  in.read(sig, sizeof sig);
+  return in.gcount() == 8 && std::string(sig, 8) == "\x89HDF\r\n\x1a\n";
 }
 
 struct LoopTotals {
@@ -99,11 +109,18 @@ int verb_measure(const Args& args) {
   if (experiment.empty()) throw std::invalid_argument("missing --experiment EXPERIMENT.json");
   const ensemble::Experiment e = ensemble::read_experiment(experiment);
   std::int64_t step = 0;
-  core::Simulation sim = ensemble::simulation_from_dump(e, dump, frozen, &step);
+  const bool state_file = is_hdf5(dump);
+  ensemble::ParticleState st;
+  if (state_file) {
+    st = ensemble::read_state(dump);
+    step = st.step;
+  }
+  core::Simulation sim = state_file ? core::Simulation(e.model, st.particles)
+                                    : ensemble::simulation_from_dump(e, dump, frozen, &step);
   const auto report = ensemble::measure_packing(e, sim);
   const double ke = report.mobile ? sim.kinetic_energy() / static_cast<double>(report.mobile) : 0.0;
-  std::printf("%s measured with experiment %s (dump step %lld)\n", dump.c_str(), e.name.c_str(),
-              static_cast<long long>(step));
+  std::printf("%s measured with experiment %s (%s step %lld)\n", dump.c_str(), e.name.c_str(),
+              state_file ? "state" : "dump", static_cast<long long>(step));
   std::printf("N retained %zu (frozen %zu), kinetic energy per mobile grain %.3e\n", report.mobile,
               report.frozen, ke);
   if (!log.empty()) {
@@ -111,6 +128,10 @@ int verb_measure(const Args& args) {
     std::printf("LAMMPS log %s: %d runs, steps %lld, wall %.1f s (sum of Loop times)\n",
                 log.c_str(), t.runs, t.steps, t.seconds);
   }
+  if (state_file && st.kind == "state")
+    std::printf("forceline state: %s at t = %.2f, steps %lld, wall %.1f s\n",
+                st.is_static ? "static" : "NOT static", st.time,
+                static_cast<long long>(st.record.steps), st.record.wall_seconds);
   std::fputs(ensemble::format_packing(e, report).c_str(), stdout);
   return 0;
 }

@@ -411,7 +411,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   q.wall_seconds = wall_before + seconds_since(t0);
   // the measures of `forceline deposit`; NaN where the packing is too shallow for the probe
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  q.packing_fraction = m.probe_z1 > m.probe_z0 ? m.solid_fraction : nan;
+  q.packing_fraction = m.solid_fraction;
   q.angle_of_repose = m.has_angle ? m.angle_of_repose : nan;
   q.coordination = m.coordination.mean;
   q.coordination_no_rattlers = m.coordination.mean_no_rattlers;
@@ -537,7 +537,9 @@ nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std
        "count once, for the mobile grain); rattlers: mobile grains with fewer than 2 contacts"},
       {"packing_fraction_definition",
        "solid fraction (2-D: area fraction) of the grains with centres within 0.3 R of the axis, "
-       "from 2 d_p above the base to 2 d_p below the free surface there"},
+       "from 2 d_p above the base to 2 d_p below the free surface there (1 d_p margins where "
+       "the surface there is less than 7 d_p high; not measured where the band is under "
+       "1.5 d_p)"},
       {"per_realisation", rows}};
 }
 

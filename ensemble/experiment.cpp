@@ -275,6 +275,33 @@ namespace {
 core::Simulation make_simulation(const Experiment& e, std::int64_t& next_id) {
   return core::Simulation(e.model, initial_particles(e, next_id));
 }
+
+// Which grain holds the most kinetic energy, for the message of a run that ended not
+// static: a single grain often holds the criterion open (one caged between two nearly
+// opposite contacts spins about the line through them, an undamped mode of a contact law
+// with gamma_t = 0 and no rolling or twisting resistance; docs/DEPOSITION.md).
+std::string most_energetic_grain(const core::Particles& p) {
+  double total = 0, best = -1, best_rot = 0;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & core::kFrozen) continue;
+    const double m = p.mass[i], r2 = p.radius[i] * p.radius[i];
+    const double tr = 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    const double rot = 0.2 * m * r2 * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+    total += tr + rot;
+    if (tr + rot > best) {
+      best = tr + rot;
+      best_rot = rot;
+      k = i;
+    }
+  }
+  if (best <= 0 || total <= 0) return "";
+  std::ostringstream m;
+  m.precision(3);
+  m << "; " << 100 * best / total << " % of it in grain id " << p.id[k] << " at (" << p.x[k]
+    << ", " << p.y[k] << ", " << p.z[k] << "), " << 100 * best_rot / best << " % of that rotational";
+  return m.str();
+}
 }  // namespace
 
 RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index)
@@ -373,7 +400,8 @@ bool RealisationRunner::check() {
     g.is_static = false;
     std::ostringstream m;
     m << "time limit " << e_.max_time << " reached before the static state (KE per particle "
-      << last_ke_ << ", threshold " << e_.static_threshold << "): stored as NOT static";
+      << last_ke_ << ", threshold " << e_.static_threshold
+      << most_energetic_grain(sim_.particles()) << "): stored as NOT static";
     g.message = m.str();
     return true;
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "core/lammps_dump.hpp"
@@ -113,11 +114,20 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
   double zs = 1e300;
   for (const auto& s : r.surface)
     if (s.coord < 0.3 * r.R) zs = std::min(zs, s.height);
+  // Margins of 2 d_p keep the layered grains on the base and the loose ones under the
+  // surface out of the probe; a pile lower than kTallPile at the axis keeps 1 d_p (its band
+  // would otherwise be a sliver), and a band under kMinBand (fewer than ~2 layers of
+  // centres, whose count is then mostly the layering) is not measured.
+  constexpr double kTallPile = 7.0, kMinBand = 1.5;
+  const double margin = zs - base >= kTallPile ? 2.0 : 1.0;
   r.probe_radius = 0.3 * r.R;
-  r.probe_z0 = base + 2;
-  r.probe_z1 = zs - 2;
+  r.probe_z0 = base + margin;
+  r.probe_z1 = zs - margin;
   r.solid_fraction =
-      solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius, r.probe_z0, r.probe_z1);
+      r.probe_z1 - r.probe_z0 >= kMinBand
+          ? solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius, r.probe_z0,
+                           r.probe_z1)
+          : std::numeric_limits<double>::quiet_NaN();
   r.coordination = coordination(sim);
   r.has_angle = e.geometry == "pile";
   if (r.has_angle) r.angle_of_repose = angle_of_repose(r.surface, r.R);
@@ -127,10 +137,16 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
 std::string format_packing(const Experiment& e, const PackingReport& r) {
   char buf[512];
   std::string out;
-  std::snprintf(buf, sizeof buf,
-                "%s fraction %.4f (grains with centres within %.1f of the axis, %.1f < z < %.1f)\n",
-                e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius, r.probe_z0,
-                r.probe_z1);
+  if (std::isfinite(r.solid_fraction))
+    std::snprintf(
+        buf, sizeof buf,
+        "%s fraction %.4f (grains with centres within %.1f of the axis, %.1f < z < %.1f)\n",
+        e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius, r.probe_z0, r.probe_z1);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "%s fraction not measured (the packing is too low at the axis: probe band "
+                  "%.1f < z < %.1f, under 1.5 d_p)\n",
+                  e.planar ? "area" : "solid", r.probe_z0, r.probe_z1);
   out += buf;
   std::snprintf(
       buf, sizeof buf, "coordination %.3f, without rattlers (< 2 contacts, %.1f%%) %.3f\n",

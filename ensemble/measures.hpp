@@ -47,11 +47,12 @@ double solid_fraction(const core::Particles& p, bool planar, double axis_x, doub
 
 // The measures of a packing as one experiment defines them: the solid fraction in a probe
 // (centres within 0.3 R of the axis, from 2 d_p above the base's reference plane to 2 d_p
-// below the lowest point of the free surface inside 0.3 R), the coordination and, for
-// piles, the angle of repose with R the deletion radius (else the packing's extent).
+// below the lowest point of the free surface inside 0.3 R; 1 d_p margins where that point is
+// less than 7 d_p above the base; NaN where the band is under 1.5 d_p), the coordination
+// and, for piles, the angle of repose with R the deletion radius (else the packing's extent).
 struct PackingReport {
   std::size_t mobile = 0, frozen = 0;
-  double solid_fraction = 0;
+  double solid_fraction = 0;  // NaN: not measured (see above)
   double probe_radius = 0, probe_z0 = 0, probe_z1 = 0;
   Coordination coordination;
   bool has_angle = false;  // piles only

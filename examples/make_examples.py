@@ -134,8 +134,27 @@ CASES = [
     ("20_3d_peripheral_silo_paper", peripheral("peripheral_silo", 1.0)),
 ]
 
+# The forceline-LAMMPS comparison of the two 3-D deposition methods (docs/DEPOSITION.md):
+# R = 10, small enough that both codes reach the static state of both piles in minutes
+# (scripts/lammps_pile.py writes the LAMMPS input from these files).
+# The rained pile at this size spends its first ~100-200 time units on a nearly bare base
+# (the retained count hovers at ~50 while grains roll off the rim), so its level-off test
+# starts at t = 300 and the count cap is raised so that the level-off, not the cap, ends
+# pouring.
+def cross_check_rained():
+    e = pile("3d_rained_pile_R10", 3, 10 / 90, "rained")
+    e["deposition"]["count"] = 20000
+    e["deposition"]["level_off"]["start"] = 300.0
+    return e
+
+
+CROSS_CHECK = [
+    ("lammps/3d_rained_pile_R10", cross_check_rained()),
+    ("lammps/3d_funnel_pile_R10", pile("3d_funnel_pile_R10", 3, 10 / 90, "funnel")),
+]
+
 if __name__ == "__main__":
-    for fname, e in CASES:
+    for fname, e in CASES + CROSS_CHECK:
         with open(os.path.join(HERE, fname + ".json"), "w") as f:
             json.dump(e, f, indent=1)
             f.write("\n")

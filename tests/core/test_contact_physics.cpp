@@ -234,3 +234,26 @@ TEST_CASE(
     CHECK(mag == doctest::Approx(rescale ? 1e-3 : 1e-3 * std::cos(th)).epsilon(1e-12));
   }
 }
+
+// The mode that kept the quick 3-D funnel pile from its static state (docs/DEPOSITION.md): a
+// grain held between two contacts on one line, spinning about that line, has no relative
+// tangential velocity at either contact ((w x n) = 0), so the law (no twisting or rolling
+// resistance, SPEC section 2) never acts on its spin. Exact: the spin stays bitwise.
+TEST_CASE("a grain spinning about the line of two opposite contacts keeps its spin") {
+  core::SimulationConfig cfg = test::silbert_config();
+  cfg.gravity = {0, 0, -1};
+  core::Particles p;
+  p.add(1, 0, 0, 0, 0.5, 1.0, 2, core::kFrozen);  // below
+  p.add(2, 0, 0, 2 - 2e-5, 0.5, 1.0, 2, core::kFrozen);  // above, pressing slightly
+  p.add(3, 0, 0, 1 - 1e-5, 0.5, 1.0);
+  p.wz[2] = 0.1;
+  core::Simulation sim(cfg, p);
+  sim.run(100000);  // 10 time units
+  const auto& q = sim.particles();
+  const std::size_t g = test::index_of(q, 3);
+  CHECK(q.wz[g] == 0.1);
+  CHECK(q.wx[g] == 0.0);
+  CHECK(q.wy[g] == 0.0);
+  CHECK(q.x[g] == 0.0);
+  CHECK(q.y[g] == 0.0);
+}

@@ -394,6 +394,24 @@ TEST_CASE("two threads per realisation: interrupted and resumed bitwise, another
   o.threads_per_realisation = 2;
   const auto straight = run(o);
   REQUIRE(straight.not_static == 1);
+  {
+    // the message names the grain that holds the most kinetic energy, as the state has it
+    const auto s = ensemble::read_state(state_of(base + "/straight", 0));
+    INFO(s.message);
+    const auto& p = s.particles;
+    std::size_t best = 0;
+    double most = -1;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.flags[i] & core::kFrozen) continue;
+      const double ke = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
+                        0.2 * p.mass[i] * p.radius[i] * p.radius[i] *
+                            (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+      if (ke > most) most = ke, best = i;
+    }
+    CHECK(s.message.find("reached before the static state") != std::string::npos);
+    CHECK(s.message.find(" % of it in grain id " + std::to_string(p.id[best]) + " at (") !=
+          std::string::npos);
+  }
   // the same, stopped at its first checkpoint (t = 1, still depositing) and resumed
   const std::string out = base + "/resumed";
   {

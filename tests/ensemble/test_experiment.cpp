@@ -41,15 +41,16 @@ std::string error_of(const json& j) {
 
 TEST_CASE("every shipped example experiment loads") {
   int n = 0;
-  for (const auto& f :
-       std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + "/examples")) {
-    const auto name = f.path().filename().string();
-    if (f.path().extension() != ".json" || name.find("advance") != std::string::npos) continue;
-    CAPTURE(name);
-    CHECK_NOTHROW(ensemble::read_experiment(f.path().string()));
-    ++n;
-  }
-  CHECK(n >= 16);
+  for (const char* sub : {"/examples", "/examples/lammps"})
+    for (const auto& f :
+         std::filesystem::directory_iterator(std::string(FORCELINE_SOURCE_DIR) + sub)) {
+      const auto name = f.path().filename().string();
+      if (f.path().extension() != ".json" || name.find("advance") != std::string::npos) continue;
+      CAPTURE(name);
+      CHECK_NOTHROW(ensemble::read_experiment(f.path().string()));
+      ++n;
+    }
+  CHECK(n >= 19);  // 18 in examples/, slot_silo and the two R = 10 piles in examples/lammps/
 }
 
 TEST_CASE("malformed experiments are rejected with file and key path") {

@@ -9,6 +9,7 @@
 
 #include "core/lammps_dump.hpp"
 #include "ensemble/measures.hpp"
+#include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
 
 using namespace forceline;
@@ -32,7 +33,7 @@ nlohmann::json small_pile() {
 // neighbours), columns of 8 - r layers (tall enough for the packing-fraction probe), positions and
 // sizes perturbed by irrational amounts so the dump's 17 digits are exercised, plus one free grain
 // with no contact (a rattler).
-core::Particles known_packing(const ensemble::Experiment& e) {
+core::Particles known_packing(const ensemble::Experiment& e, double apex_layers = 8) {
   std::int64_t id = 1;
   core::Particles p = ensemble::initial_particles(e, id);
   const double a = 0.98;
@@ -41,7 +42,7 @@ core::Particles known_packing(const ensemble::Experiment& e) {
     for (int iy = -4; iy <= 4; ++iy) {
       const double x = ix * a, y = iy * a, r = std::hypot(x, y);
       if (r > 4.2) continue;
-      const int layers = std::max(1, static_cast<int>(std::lround(8 - r)));
+      const int layers = std::max(1, static_cast<int>(std::lround(apex_layers - r)));
       for (int iz = 0; iz < layers; ++iz, ++k) {
         const double jitter = 1e-4 * std::sin(1.0 + k);
         const double rad = 0.5 + 1e-5 * std::cos(2.0 + k);
@@ -127,4 +128,59 @@ TEST_CASE("a packing read from a dump measures the same as in memory") {
                    ")") != std::string::npos);
     CHECK(out.find("(dump step 1234)") != std::string::npos);
   }
+
+  SUBCASE("a forceline state file measures as its dump does") {
+    if (!std::filesystem::exists(test::forceline_binary())) {
+      MESSAGE("skipped: " << test::forceline_binary() << " not built");
+      return;
+    }
+    mem.evaluate_contacts();
+    ensemble::ParticleState st = ensemble::capture_state(mem, false);
+    st.provenance.experiment = e.source;
+    st.step = 1234;
+    st.is_static = true;
+    st.record.steps = 1234;
+    const std::string state = dir + "/state.h5";
+    ensemble::write_state(state, st);
+    const std::string log = dir + "/measure_state.log";
+    const int rc = test::wait_exit(test::spawn({"measure", state, "--experiment", exp_path}, log));
+    const std::string out = test::read_text(log);
+    INFO(out);
+    CHECK(rc == 0);
+    // the state keeps the frozen flags itself (no --frozen-types) and every double exactly
+    CHECK(out.find(ensemble::format_packing(e, a)) != std::string::npos);
+    CHECK(out.find("(state step 1234)") != std::string::npos);
+    CHECK(out.find("forceline state: static") != std::string::npos);
+  }
+}
+
+// The probe's band: 2 d_p margins on a pile at least 7 d_p high at the axis, 1 d_p on a lower
+// one, and no number (NaN, said so) where the band would be under 1.5 d_p. The cone's axis
+// column has its top at 0.48 + (L - 1) 0.98 + 0.5 for L layers: 7.84 (L = 8), 4.90 (L = 5),
+// 2.94 (L = 3), the lowest surface point inside 0.3 R (the three-bin mean there) a little
+// lower.
+TEST_CASE("the packing-fraction probe keeps its band inside the pile or is not measured") {
+  const std::string dir = test::scratch("measure_probe");
+  const ensemble::Experiment e =
+      ensemble::read_experiment(test::write_json(dir + "/small_pile.json", small_pile()));
+  const double base = e.base->top;
+  auto measure = [&](double apex_layers) {
+    core::Simulation sim(e.model, known_packing(e, apex_layers));
+    return ensemble::measure_packing(e, sim);
+  };
+  const auto tall = measure(8), low = measure(5), flat = measure(3);
+  CHECK(tall.probe_z0 == doctest::Approx(base + 2));
+  CHECK(low.probe_z0 == doctest::Approx(base + 1));
+  // a simple cubic lattice of spacing 0.98: pi/6 / 0.98^3 = 0.556 in the bulk; the probe's
+  // r < 1.5 holds 9 columns (area 9 x 0.98^2 against pi 1.5^2: 22 % more grain), so only the
+  // range is checked, the same for both bands
+  for (const auto* r : {&tall, &low}) {
+    CHECK(std::isfinite(r->solid_fraction));
+    CHECK(r->solid_fraction > 0.5);
+    CHECK(r->solid_fraction < 0.75);
+  }
+  CHECK(flat.probe_z1 - flat.probe_z0 < 1.5);
+  CHECK(std::isnan(flat.solid_fraction));
+  CHECK(ensemble::format_packing(e, flat).find("solid fraction not measured") !=
+        std::string::npos);
 }
