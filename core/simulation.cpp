@@ -701,14 +701,19 @@ void Simulation::evaluate_contacts() {
   wall_hist_ = std::move(saved_walls);
 }
 
+std::array<double, 2> Simulation::kinetic_energy(const Particles& p, std::size_t i) {
+  const double m = p.mass[i];
+  const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+  const double w2 = p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i];
+  return {0.5 * m * v2, 0.5 * kInertia * m * p.radius[i] * p.radius[i] * w2};
+}
+
 double Simulation::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
     if (p_.flags[i] & kFrozen) continue;
-    const double m = p_.mass[i];
-    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
-    const double w2 = p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i];
-    e += 0.5 * m * v2 + 0.5 * kInertia * m * p_.radius[i] * p_.radius[i] * w2;
+    const auto k = kinetic_energy(p_, i);
+    e += k[0] + k[1];
   }
   return e;
 }

@@ -94,6 +94,8 @@ class Simulation {
 
   // Translational plus rotational kinetic energy of the mobile particles.
   double kinetic_energy() const;
+  // The same split for particle i: {translational, rotational} (I = 2/5 m r^2).
+  static std::array<double, 2> kinetic_energy(const Particles& p, std::size_t i);
   std::size_t mobile_count() const;
   // Force exerted by wall w on the grains at the last force evaluation.
   const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }

@@ -285,9 +285,7 @@ std::string most_energetic_grain(const core::Particles& p) {
   std::size_t k = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & core::kFrozen) continue;
-    const double m = p.mass[i], r2 = p.radius[i] * p.radius[i];
-    const double tr = 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    const double rot = 0.2 * m * r2 * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+    const auto [tr, rot] = core::Simulation::kinetic_energy(p, i);
     total += tr + rot;
     if (tr + rot > best) {
       best = tr + rot;
