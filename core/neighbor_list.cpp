@@ -152,12 +152,14 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
       carry(b, e);
     }
   }
+  cur_.mark_live();
 
   partition(threads);
 }
 
 void NeighborList::restore(NeighborRows rows, int threads) {
   cur_ = std::move(rows);
+  cur_.mark_live();  // a checkpoint holds the history, not the flags
   old_ = NeighborRows{};
   partition(std::max(1, threads));
 }

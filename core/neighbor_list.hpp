@@ -4,6 +4,7 @@
 // row of the smaller index, when |r_ij| < R_i + R_j + skin (a polydisperse-aware cutoff);
 // frozen-frozen pairs are never listed. The history is carried across rebuilds and
 // reorders through the particles' previous indices (a permutation, so ids stay stable).
+#include <bit>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -17,6 +18,21 @@ struct NeighborRows {
   std::vector<std::int32_t> offsets;  // row i is [offsets[i], offsets[i+1])
   std::vector<std::int32_t> j;
   std::vector<double> s0, s1, s2;  // shear history of each listed pair
+  // live[k] == 0 means the history of pair k is exactly +0.0: the force loop then has
+  // nothing to zero when the pair is not touching (one byte instead of three doubles read
+  // and written per listed pair and step). Whoever writes s0..s2 other than the force loop
+  // calls mark_live().
+  std::vector<std::uint8_t> live;
+
+  // live[k] = (history of k is not +0.0 in all three components), for every pair; -0.0
+  // counts as live (a carried history negated), so that the loop turns it into +0.0 as it
+  // did before the flags existed: the bits of every result stay those of a plain loop.
+  void mark_live() {
+    live.resize(j.size());
+    const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+    for (std::size_t k = 0; k < j.size(); ++k)
+      live[k] = (bits(s0[k]) | bits(s1[k]) | bits(s2[k])) != 0;
+  }
 
   std::size_t rows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
   std::size_t pairs() const { return j.size(); }

@@ -11,6 +11,17 @@
 
 namespace forceline::core {
 
+// A particle's data as the force loop reads it for a partner, packed per particle and
+// refreshed from the structure of arrays before each force evaluation: a partner is then
+// one or two cache lines and a few vector loads, not 13 scalars from 13 arrays.
+struct alignas(32) PackedPosition {
+  double x, y, z, radius;
+};
+struct alignas(64) PackedMotion {
+  double vx, vy, vz, wx, wy, wz, mass;
+  double frozen;  // 1 for a frozen grain (m_eff is then the partner's mass), else 0
+};
+
 struct PairBlock {
   static constexpr int kCapacity = 64;  // 64 pairs x 30 arrays: 15 KiB, inside L1
   // where the pair is: list slot, row particle i, partner j

@@ -73,6 +73,7 @@ ShearRestore restore_shear_history(Simulation& sim, const Particles& particles,
     rows.s2[k] = sign * s[2];
     ++r.pairs;
   }
+  rows.mark_live();
   sim.evaluate_contacts();
   return r;
 }

@@ -225,20 +225,11 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
   const Box& box = cfg_.box;
   const double L[3] = {box.length(0), box.length(1), box.length(2)};
   const bool per[3] = {box.periodic[0], box.periodic[1], box.periodic[2]};
-  const double* __restrict x = p_.x.data();
-  const double* __restrict y = p_.y.data();
-  const double* __restrict z = p_.z.data();
-  const double* __restrict vx = p_.vx.data();
-  const double* __restrict vy = p_.vy.data();
-  const double* __restrict vz = p_.vz.data();
-  const double* __restrict wx = p_.wx.data();
-  const double* __restrict wy = p_.wy.data();
-  const double* __restrict wz = p_.wz.data();
-  const double* __restrict rad = p_.radius.data();
-  const double* __restrict mass = p_.mass.data();
-  const std::uint32_t* __restrict flags = p_.flags.data();
+  const PackedPosition* __restrict pos = packed_pos_.data();
+  const PackedMotion* __restrict mot = packed_motion_.data();
   const std::int32_t* __restrict off = nb.offsets.data();
   const std::int32_t* __restrict nj = nb.j.data();
+  std::uint8_t* __restrict live = nb.live.data();
   double* __restrict s0 = nb.s0.data();
   double* __restrict s1 = nb.s1.data();
   double* __restrict s2 = nb.s2.data();
@@ -247,10 +238,11 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
   // The rows in blocks of up to kCapacity touching pairs: (1) the separations of the listed
   // pairs from (i, k) on, the touching ones appended to the block without a branch (the
   // touching test is a coin flip in a packing listed with a skin; as a branch it mispredicts
-  // about half the time) and the history of the others zeroed; (2) their velocities and
-  // masses; (3) the contact law on the whole block in one vectorised loop; (4) the forces
-  // scattered in list order, row i's own sum added when its last pair has been scattered:
-  // the additions of a pair-by-pair loop, in its order, so the result does not change.
+  // about half the time), the history of a pair that has just stopped touching zeroed (a
+  // rare, well-predicted branch on its live flag); (2) their velocities and masses; (3) the
+  // contact law on the whole block in one vectorised loop; (4) the forces scattered in list
+  // order, row i's own sum added when its last pair has been scattered: the additions of a
+  // pair-by-pair loop, in its order, so the result does not change.
   constexpr int C = PairBlock::kCapacity;
   std::size_t i = begin;
   std::int32_t k = begin < end ? off[begin] : 0;
@@ -270,15 +262,16 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
   while (i < end) {
     int m = 0;
     while (i < end && m < C) {
-      const double xi = x[i], yi = y[i], zi = z[i], radi = rad[i];
+      const PackedPosition pi = pos[i];
       const std::int32_t ke = off[i + 1];
       for (const std::int32_t stop = std::min(ke, k + (C - m)); k < stop; ++k) {
         const std::int32_t j = nj[k];
-        const double dx = separation(xi, x[j], L[0], per[0]);
-        const double dy = separation(yi, y[j], L[1], per[1]);
-        const double dz = separation(zi, z[j], L[2], per[2]);
+        const PackedPosition pj = pos[j];
+        const double dx = separation(pi.x, pj.x, L[0], per[0]);
+        const double dy = separation(pi.y, pj.y, L[1], per[1]);
+        const double dz = separation(pi.z, pj.z, L[2], per[2]);
         const double rsq = dx * dx + dy * dy + dz * dz;
-        const double radsum = radi + rad[j];
+        const double radsum = pi.radius + pj.radius;
         const bool touch = !(rsq >= radsum * radsum);
         b.k[m] = k;
         b.i[m] = static_cast<std::int32_t>(i);
@@ -289,9 +282,8 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
         b.rsq[m] = rsq;
         b.radsum[m] = radsum;
         m += touch;
-        s0[k] = touch ? s0[k] : 0.0;
-        s1[k] = touch ? s1[k] : 0.0;
-        s2[k] = touch ? s2[k] : 0.0;
+        if (live[k] > touch) s0[k] = s1[k] = s2[k] = 0.0;  // was live, no longer touching
+        live[k] = touch;
       }
       if (k == ke) ++i;  // else the block is full in the middle of row i
     }
@@ -299,19 +291,21 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
       const auto ri = static_cast<std::size_t>(b.i[u]);
       const auto rj = static_cast<std::size_t>(b.j[u]);
       const auto kk = static_cast<std::size_t>(b.k[u]);
-      const double radi = rad[ri], radj = rad[rj];
+      const PackedMotion& qi = mot[ri];
+      const PackedMotion& qj = mot[rj];
+      const double radi = pos[ri].radius, radj = pos[rj].radius;
       b.radi[u] = radi;
       b.radj[u] = radj;
-      b.vr1[u] = vx[ri] - vx[rj];
-      b.vr2[u] = vy[ri] - vy[rj];
-      b.vr3[u] = vz[ri] - vz[rj];
-      b.ws1[u] = radi * wx[ri] + radj * wx[rj];
-      b.ws2[u] = radi * wy[ri] + radj * wy[rj];
-      b.ws3[u] = radi * wz[ri] + radj * wz[rj];
-      const double mi = mass[ri], mj = mass[rj];
+      b.vr1[u] = qi.vx - qj.vx;
+      b.vr2[u] = qi.vy - qj.vy;
+      b.vr3[u] = qi.vz - qj.vz;
+      b.ws1[u] = radi * qi.wx + radj * qj.wx;
+      b.ws2[u] = radi * qi.wy + radj * qj.wy;
+      b.ws3[u] = radi * qi.wz + radj * qj.wz;
+      const double mi = qi.mass, mj = qj.mass;
       double meff = mi * mj / (mi + mj);
-      if (flags[ri] & kFrozen) meff = mj;
-      if (flags[rj] & kFrozen) meff = mi;
+      meff = qi.frozen != 0.0 ? mj : meff;
+      meff = qj.frozen != 0.0 ? mi : meff;
       b.meff[u] = meff;
       b.s0[u] = s0[kk];
       b.s1[u] = s1[kk];
@@ -367,6 +361,14 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
   max_ov_out = max_ov;
 }
 
+void Simulation::pack_particles(std::size_t begin, std::size_t end) {
+  for (std::size_t i = begin; i < end; ++i) {
+    packed_pos_[i] = {p_.x[i], p_.y[i], p_.z[i], p_.radius[i]};
+    packed_motion_[i] = {p_.vx[i], p_.vy[i], p_.vz[i], p_.wx[i], p_.wy[i], p_.wz[i],
+                         p_.mass[i], (p_.flags[i] & kFrozen) ? 1.0 : 0.0};
+  }
+}
+
 template <ContactLaw Law, bool Record>
 void Simulation::pair_forces(bool update_history) {
   const std::size_t n = p_.size();
@@ -383,8 +385,11 @@ void Simulation::pair_forces(bool update_history) {
       std::fill(f->begin() + static_cast<std::ptrdiff_t>(lo),
                 f->begin() + static_cast<std::ptrdiff_t>(hi), 0.0);
   };
+  packed_pos_.resize(n);  // allocates only when the particles grow
+  packed_motion_.resize(n);
   if (T == 1) {
     clear(0, n);
+    pack_particles(0, n);
     (this->*rows)(0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
@@ -405,6 +410,8 @@ void Simulation::pair_forces(bool update_history) {
       if (buf.size() < len) buf.resize(len);  // grows only when the partners reach further
       std::fill(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(len), 0.0);
       clear(static_cast<std::size_t>(part[t]), split);  // only this thread writes these
+      pack_particles(static_cast<std::size_t>(part[t]), split);
+#pragma omp barrier  // every thread reads partners packed by others
       (this->*rows)(static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
                     update_history, tmax[t]);
 #pragma omp barrier

@@ -136,6 +136,7 @@ class Simulation {
   void compute_forces(bool update_history);
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
+  void pack_particles(std::size_t begin, std::size_t end);
   template <ContactLaw Law, bool Record, bool Guard>
   void pair_rows(std::size_t begin, std::size_t end, PairBlock& block, std::size_t split,
                  double* __restrict far, bool update_history, double& max_ov);
@@ -159,6 +160,8 @@ class Simulation {
   std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
   mutable std::vector<char> moved_;                  // needs_rebuild's per-thread flags
   std::vector<PairBlock> pair_blocks_;               // per-thread block of touching pairs
+  std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
+  std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
   std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap

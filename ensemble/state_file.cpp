@@ -32,7 +32,8 @@ namespace fs = std::filesystem;
 static_assert(sizeof(RunProgress) == 80, "RunProgress changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Wall) == 112, "core::Wall changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemble/state_file.cpp");
-static_assert(sizeof(core::DynamicState) == 288,
+// (NeighborRows::live is derived from the history on restore, not written)
+static_assert(sizeof(core::DynamicState) == 312,
               "core::DynamicState changed: update ensemble/state_file.cpp");
 
 namespace {
