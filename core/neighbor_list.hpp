@@ -23,6 +23,12 @@ struct NeighborRows {
   // and written per listed pair and step). Whoever writes s0..s2 other than the force loop
   // calls mark_live().
   std::vector<std::uint8_t> live;
+  // The periodic image of j that pair k uses, fixed at the build: per axis a, bits 2a, 2a+1
+  // hold 1 (j + L_a), 2 (j - L_a) or 0 (j itself), the choice separation() makes. A particle
+  // moves at most half the skin before the next build, so the nearest image of a pair that
+  // can touch does not change in between (a period is longer than twice the cutoff); the
+  // force loop then skips the per-axis tests (imaged_separation).
+  std::vector<std::uint8_t> image;
 
   // live[k] = (history of k is not +0.0 in all three components), for every pair; -0.0
   // counts as live (a carried history negated), so that the loop turns it into +0.0 as it
@@ -56,8 +62,9 @@ class NeighborList {
   NeighborRows& rows() { return cur_; }
   const NeighborRows& rows() const { return cur_; }
 
-  // Installs rows saved in a checkpoint (and recomputes the thread partition).
-  void restore(NeighborRows rows, int threads);
+  // Installs rows saved in a checkpoint (and recomputes the thread partition and, from the
+  // positions, the images).
+  void restore(NeighborRows rows, int threads, const NeighborInput& in);
 
   // Row ranges with about equal numbers of pairs, one per thread (deterministic).
   std::span<const std::int32_t> row_partition() const { return partition_; }
@@ -83,6 +90,29 @@ inline double separation(double xi, double xj, double L, bool periodic) {
     if (d < -0.5 * L) return xi - (xj - L);
     return d;
   }
+  return xi - xj;
+}
+
+// The image code (NeighborRows::image) of one pair: the periods separation() adds to j.
+inline std::uint8_t image_code(const Box& b, double xi, double yi, double zi, double xj,
+                               double yj, double zj) {
+  const double d[3] = {xi - xj, yi - yj, zi - zj};
+  unsigned code = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (!b.periodic[a]) continue;
+    const double L = b.length(a);
+    if (d[a] > 0.5 * L)
+      code |= 1u << (2 * a);
+    else if (d[a] < -0.5 * L)
+      code |= 2u << (2 * a);
+  }
+  return static_cast<std::uint8_t>(code);
+}
+
+// xi - xj with j's image `code` (0, 1, 2 of one axis): the bits of separation().
+inline double imaged_separation(double xi, double xj, double L, unsigned code) {
+  if (code == 1) return xi - (xj + L);
+  if (code == 2) return xi - (xj - L);
   return xi - xj;
 }
 

@@ -88,7 +88,8 @@ Simulation::Simulation(SimulationConfig config, Particles particles, const Dynam
     throw std::invalid_argument("checkpoint state does not match the particles or the walls");
   if (s.setup_done && (s.rows.rows() != n || s.reference[0].size() != n))
     throw std::invalid_argument("checkpoint neighbour list does not match the particles");
-  nlist_.restore(s.rows, cfg_.threads);
+  nlist_.restore(s.rows, cfg_.threads,
+                 NeighborInput{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin});
   ref_ = s.reference;
   prev_index_ = s.prev_index;
   for (std::size_t w = 0; w < wall_hist_.size(); ++w) {
@@ -224,12 +225,12 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
   const double dt = cfg_.dt;
   const Box& box = cfg_.box;
   const double L[3] = {box.length(0), box.length(1), box.length(2)};
-  const bool per[3] = {box.periodic[0], box.periodic[1], box.periodic[2]};
   const PackedPosition* __restrict pos = packed_pos_.data();
   const PackedMotion* __restrict mot = packed_motion_.data();
   const std::int32_t* __restrict off = nb.offsets.data();
   const std::int32_t* __restrict nj = nb.j.data();
   std::uint8_t* __restrict live = nb.live.data();
+  const std::uint8_t* __restrict image = nb.image.data();
   double* __restrict s0 = nb.s0.data();
   double* __restrict s1 = nb.s1.data();
   double* __restrict s2 = nb.s2.data();
@@ -267,9 +268,12 @@ void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std
       for (const std::int32_t stop = std::min(ke, k + (C - m)); k < stop; ++k) {
         const std::int32_t j = nj[k];
         const PackedPosition pj = pos[j];
-        const double dx = separation(pi.x, pj.x, L[0], per[0]);
-        const double dy = separation(pi.y, pj.y, L[1], per[1]);
-        const double dz = separation(pi.z, pj.z, L[2], per[2]);
+        double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+        if (const unsigned im = image[k]; im != 0) [[unlikely]] {  // across a periodic face
+          dx = imaged_separation(pi.x, pj.x, L[0], im & 3u);
+          dy = imaged_separation(pi.y, pj.y, L[1], (im >> 2) & 3u);
+          dz = imaged_separation(pi.z, pj.z, L[2], im >> 4);
+        }
         const double rsq = dx * dx + dy * dy + dz * dz;
         const double radsum = pi.radius + pj.radius;
         const bool touch = !(rsq >= radsum * radsum);

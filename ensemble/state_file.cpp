@@ -32,8 +32,8 @@ namespace fs = std::filesystem;
 static_assert(sizeof(RunProgress) == 80, "RunProgress changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Wall) == 112, "core::Wall changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemble/state_file.cpp");
-// (NeighborRows::live is derived from the history on restore, not written)
-static_assert(sizeof(core::DynamicState) == 312,
+// (NeighborRows::live and image are derived from the history and positions on restore)
+static_assert(sizeof(core::DynamicState) == 336,
               "core::DynamicState changed: update ensemble/state_file.cpp");
 
 namespace {
