@@ -432,13 +432,17 @@ std::string RealisationRunner::status_line() const {
                       : progress_.lifting       ? "lifting tube"
                       : !progress_.pouring_done ? "depositing"
                                                 : "settling";
+  // the energy now (not the last check's: right after a resume there has been none, and a
+  // zero there read as a static state)
+  const std::size_t mobile = sim_.mobile_count();
+  const double ke = mobile > 0 ? sim_.kinetic_energy() / static_cast<double>(mobile) : 0.0;
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "realisation %lld | %s | inserted %lld/%lld | retained %zu | t = %.2f | KE/N = "
                 "%.2e (static < %.0e)",
                 static_cast<long long>(index_), phase, static_cast<long long>(dep_.inserted()),
-                static_cast<long long>(e_.deposition.count), sim_.mobile_count(), sim_.time(),
-                last_ke_, e_.static_threshold);
+                static_cast<long long>(e_.deposition.count), mobile, sim_.time(), ke,
+                e_.static_threshold);
   return buf;
 }
 

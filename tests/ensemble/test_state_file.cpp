@@ -1,6 +1,7 @@
 // HDF5 states and checkpoints: a checkpoint taken mid-deposition continues bitwise; damaged,
 // truncated, foreign and newer files are rejected naming the file and the problem; h5py
 // reads a state with nothing but the schema of docs/FORMATS.md.
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <optional>
@@ -92,6 +93,16 @@ TEST_CASE(
   dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id, c.depositor.last_time,
               c.depositor.rng);
   ensemble::RealisationRunner resumed(t.e, 2, std::move(sim), std::move(dep), c.progress);
+  // the progress line right after the resume gives the grains' energy (they are falling),
+  // not the zero of a check that has not happened yet, which read as a static state
+  {
+    const auto& s = resumed.simulation();
+    const double ke = s.kinetic_energy() / static_cast<double>(s.mobile_count());
+    REQUIRE(ke > 1e-3);
+    char want[64];
+    std::snprintf(want, sizeof want, "KE/N = %.2e ", ke);
+    CHECK(resumed.status_line().find(want) != std::string::npos);
+  }
   const auto res = resumed.run();
   CHECK(res.is_static);
   const auto& pa = a.simulation().particles();
