@@ -619,50 +619,74 @@ void Simulation::check_guard() const {
   }
 }
 
+namespace {
+// The loops of fix nve/sphere over [b, e), as functions of restrict parameters (GCC honours
+// restrict on parameters, not on local pointers), every operand loaded unconditionally and
+// the frozen grains' exception (prescribed motion: v and omega kept) a select, so that GCC
+// vectorises them; the values are those of the branching loop they replace.
+// v += dt/2 F / m
+void kick_linear(double* __restrict vx, double* __restrict vy, double* __restrict vz,
+                 const double* __restrict fx, const double* __restrict fy,
+                 const double* __restrict fz, const double* __restrict m,
+                 const std::uint32_t* __restrict flags, std::size_t b, std::size_t e,
+                 double dtf) {
+  for (std::size_t i = b; i < e; ++i) {
+    const bool frozen = flags[i] & kFrozen;
+    const double ax = vx[i], ay = vy[i], az = vz[i], gx = fx[i], gy = fy[i], gz = fz[i];
+    const double dtfm = dtf / m[i];
+    vx[i] = frozen ? ax : ax + dtfm * gx;
+    vy[i] = frozen ? ay : ay + dtfm * gy;
+    vz[i] = frozen ? az : az + dtfm * gz;
+  }
+}
+// omega += dt/2 T / (0.4 m R^2)
+void kick_angular(double* __restrict wx, double* __restrict wy, double* __restrict wz,
+                  const double* __restrict tx, const double* __restrict ty,
+                  const double* __restrict tz, const double* __restrict m,
+                  const double* __restrict r, const std::uint32_t* __restrict flags,
+                  std::size_t b, std::size_t e, double dtfrotate) {
+  for (std::size_t i = b; i < e; ++i) {
+    const bool frozen = flags[i] & kFrozen;
+    const double ax = wx[i], ay = wy[i], az = wz[i], gx = tx[i], gy = ty[i], gz = tz[i];
+    const double dtirotate = dtfrotate / (r[i] * r[i] * m[i]);
+    wx[i] = frozen ? ax : ax + dtirotate * gx;
+    wy[i] = frozen ? ay : ay + dtirotate * gy;
+    wz[i] = frozen ? az : az + dtirotate * gz;
+  }
+}
+// x += dt v, frozen grains too (with their prescribed velocity)
+void drift(double* __restrict x, double* __restrict y, double* __restrict z,
+           const double* __restrict vx, const double* __restrict vy,
+           const double* __restrict vz, std::size_t b, std::size_t e, double dtv) {
+  for (std::size_t i = b; i < e; ++i) {
+    x[i] += dtv * vx[i];
+    y[i] += dtv * vy[i];
+    z[i] += dtv * vz[i];
+  }
+}
+void kick(Particles& p, std::size_t b, std::size_t e, double dtf) {
+  kick_linear(p.vx.data(), p.vy.data(), p.vz.data(), p.fx.data(), p.fy.data(), p.fz.data(),
+              p.mass.data(), p.flags.data(), b, e, dtf);
+  kick_angular(p.wx.data(), p.wy.data(), p.wz.data(), p.tx.data(), p.ty.data(), p.tz.data(),
+               p.mass.data(), p.radius.data(), p.flags.data(), b, e, dtf / kInertia);
+}
+}  // namespace
+
 void Simulation::initial_integrate() {
   const double dtf = 0.5 * cfg_.dt;
   const double dtv = cfg_.dt;
-  const double dtfrotate = dtf / kInertia;
   parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      if (p_.flags[i] & kFrozen) {  // prescribed motion only
-        p_.x[i] += dtv * p_.vx[i];
-        p_.y[i] += dtv * p_.vy[i];
-        p_.z[i] += dtv * p_.vz[i];
-        continue;
-      }
-      const double dtfm = dtf / p_.mass[i];
-      p_.vx[i] += dtfm * p_.fx[i];
-      p_.vy[i] += dtfm * p_.fy[i];
-      p_.vz[i] += dtfm * p_.fz[i];
-      p_.x[i] += dtv * p_.vx[i];
-      p_.y[i] += dtv * p_.vy[i];
-      p_.z[i] += dtv * p_.vz[i];
-      const double dtirotate = dtfrotate / (p_.radius[i] * p_.radius[i] * p_.mass[i]);
-      p_.wx[i] += dtirotate * p_.tx[i];
-      p_.wy[i] += dtirotate * p_.ty[i];
-      p_.wz[i] += dtirotate * p_.tz[i];
-    }
+    kick(p_, b, e, dtf);
+    drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b,
+          e, dtv);
   });
   for (auto& w : cfg_.walls) w.advance(cfg_.dt);
 }
 
 void Simulation::final_integrate() {
   const double dtf = 0.5 * cfg_.dt;
-  const double dtfrotate = dtf / kInertia;
-  parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      if (p_.flags[i] & kFrozen) continue;
-      const double dtfm = dtf / p_.mass[i];
-      p_.vx[i] += dtfm * p_.fx[i];
-      p_.vy[i] += dtfm * p_.fy[i];
-      p_.vz[i] += dtfm * p_.fz[i];
-      const double dtirotate = dtfrotate / (p_.radius[i] * p_.radius[i] * p_.mass[i]);
-      p_.wx[i] += dtirotate * p_.tx[i];
-      p_.wy[i] += dtirotate * p_.ty[i];
-      p_.wz[i] += dtirotate * p_.tz[i];
-    }
-  });
+  parallel_chunks(cfg_.threads, p_.size(),
+                  [&](int, std::size_t b, std::size_t e) { kick(p_, b, e, dtf); });
 }
 
 void Simulation::setup() {
