@@ -23,7 +23,9 @@ struct alignas(64) PackedMotion {
 };
 
 struct PairBlock {
-  static constexpr int kCapacity = 64;  // 64 pairs x 30 arrays: 15 KiB, inside L1
+  // 128 pairs x 30 arrays: 30 KiB, inside a 32 KiB L1 (case 1: 64 was 3-5 % slower per step,
+  // 32 slower still, 256 no faster; docs/PERFORMANCE.md)
+  static constexpr int kCapacity = 128;
   // where the pair is: list slot, row particle i, partner j
   alignas(64) std::int32_t k[kCapacity], i[kCapacity], j[kCapacity];
   // the law's inputs (ContactInput; R_i and R_j are also Hertz' a and b) and the history
