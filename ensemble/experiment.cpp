@@ -205,6 +205,8 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.static_threshold = s.positive("threshold", 1e-10);
     e.static_window = s.positive("window", 1.0);
     e.max_time = s.positive("max_time", 1000.0);
+    e.static_translational_only =
+        s.choice("energy", {"total", "translational"}, "total") == "translational";
     e.check_interval = s.positive("check_interval", 0.01);
     if (e.check_interval < e.model.dt) s.fail("check_interval", "must be at least one time step");
     s.finish();
@@ -274,6 +276,20 @@ core::Particles initial_particles(const Experiment& e, std::int64_t& next_id) {
 namespace {
 core::Simulation make_simulation(const Experiment& e, std::int64_t& next_id) {
   return core::Simulation(e.model, initial_particles(e, next_id));
+}
+
+// Kinetic energy per mobile grain as the static test reads it (e.static_translational_only).
+double static_energy_per_grain(const Experiment& e, const core::Simulation& sim) {
+  const core::Particles& p = sim.particles();
+  double sum = 0;
+  std::size_t mobile = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & core::kFrozen) continue;
+    const auto [tr, rot] = core::Simulation::kinetic_energy(p, i);
+    sum += e.static_translational_only ? tr : tr + rot;
+    ++mobile;
+  }
+  return mobile > 0 ? sum / static_cast<double>(mobile) : 0.0;
 }
 
 // Which grain holds the most kinetic energy, for the message of a run that ended not
@@ -352,7 +368,7 @@ bool RealisationRunner::check() {
   }
   const bool insertion_done = dep_.done() || g.pouring_done;
   if (insertion_done && !g.pouring_done) g.pouring_done = true;
-  last_ke_ = mobile > 0 ? sim_.kinetic_energy() / static_cast<double>(mobile) : 0.0;
+  last_ke_ = static_energy_per_grain(e_, sim_);
 
   if (g.lifting) {
     // the lift ends when the rim has left the grains (above every mobile particle's top)
@@ -384,7 +400,8 @@ bool RealisationRunner::check() {
         g.finished = true;
         g.is_static = true;
         std::ostringstream m;
-        m << "static: kinetic energy per mobile particle below " << e_.static_threshold
+        m << "static: " << (e_.static_translational_only ? "translational " : "")
+          << "kinetic energy per mobile particle below " << e_.static_threshold
           << " m_p g d_p for " << e_.static_window << " time units (t = " << t << ")";
         g.message = m.str();
         return true;
@@ -397,8 +414,8 @@ bool RealisationRunner::check() {
     g.finished = true;
     g.is_static = false;
     std::ostringstream m;
-    m << "time limit " << e_.max_time << " reached before the static state (KE per particle "
-      << last_ke_ << ", threshold " << e_.static_threshold
+    m << "time limit " << e_.max_time << " reached before the static state ("
+      << (e_.static_translational_only ? "translational " : "") << "KE per particle " << last_ke_ << ", threshold " << e_.static_threshold
       << most_energetic_grain(sim_.particles()) << "): stored as NOT static";
     g.message = m.str();
     return true;
@@ -435,7 +452,7 @@ std::string RealisationRunner::status_line() const {
   // the energy now (not the last check's: right after a resume there has been none, and a
   // zero there read as a static state)
   const std::size_t mobile = sim_.mobile_count();
-  const double ke = mobile > 0 ? sim_.kinetic_energy() / static_cast<double>(mobile) : 0.0;
+  const double ke = static_energy_per_grain(e_, sim_);
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "realisation %lld | %s | inserted %lld/%lld | retained %zu | t = %.2f | KE/N = "

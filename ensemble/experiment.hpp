@@ -50,6 +50,11 @@ struct Experiment {
   double level_start = 0;  // no level-off test before this time
   double check_interval = 0.01;  // time between insertion/deletion/static checks
   double static_threshold = 1e-10, static_window = 1.0;
+  // the energy the static test reads: translational plus rotational (SPEC, the default), or
+  // translational only ("stop": {"energy": "translational"}, LAMMPS' `compute ke`), for
+  // which a grain spinning in place about its contact normals (an undamped mode of the
+  // law: docs/DEPOSITION.md) does not hold the state open
+  bool static_translational_only = false;
   double max_time = 1000.0;
   std::vector<LiftStage> lifts;
   // analysis axis / centre (piles and cylindrical silos: the z axis through (cx, cy))

@@ -279,3 +279,47 @@ TEST_CASE("a pile pours until the retained count levels off, never before level_
   CHECK(done_at >= start + window - 1e-9);  // not before the first full window after start
   CHECK(r.retained + r.removed == r.inserted);
 }
+
+TEST_CASE("a grain spinning about its contact normal holds the total-energy stop open, not the "
+          "translational one") {
+  // One grain dropped onto a flat frictional floor, then set spinning about the vertical:
+  // with w parallel to the contact normal the contact point does not slide (w x n = 0), and
+  // the law has no twisting resistance, so the spin never decays: the mode that held 2 of 8
+  // 3-D rained piles open (docs/DEPOSITION.md). The total-energy criterion (SPEC, the
+  // default) must wait for it until max_time; "energy": "translational" must not.
+  for (const std::string energy : {"total", "translational"}) {
+    CAPTURE(energy);
+    json j = json::parse(R"({
+      "name": "spin", "geometry": "bed", "dimension": 3, "seed": 2,
+      "box": {"lo": [-3, -3, -1], "hi": [3, 3, 6]},
+      "walls": [{"type": "plane", "name": "floor", "axis": "z", "position": 0}],
+      "deposition": {"region": {"shape": "cuboid", "x": [-0.5, 0.5], "y": [-0.5, 0.5],
+                                "z": [0.5, 1.5]},
+                     "solid_fraction": 0.01, "diameter": [1, 1], "count": 1},
+      "stop": {"max_time": 60, "threshold": 1e-10, "window": 0.5}
+    })");
+    j["stop"]["energy"] = energy;
+    const auto e = ensemble::read_experiment(j, "spin.json");
+    ensemble::RealisationRunner run(e, 0);
+    // pour the grain, then set it spinning at the first check point after its insertion
+    run.run([](const ensemble::RealisationRunner& r) { return r.depositor().inserted() == 0; });
+    auto& p = run.simulation().particles();
+    REQUIRE(p.size() == 1);
+    const double wz = 0.1;  // rotational energy 0.2 m R^2 wz^2 = 5e-4 per grain
+    p.wz[0] = wz;
+    const auto r = run.run();
+    MESSAGE(r.message);
+    if (energy == "total") {
+      CHECK_FALSE(r.is_static);
+      CHECK(r.time >= 60.0);
+      CHECK(r.message.find("100 % of that rotational") != std::string::npos);
+    } else {
+      CHECK(r.is_static);
+      CHECK(r.time < 60.0);
+      CHECK(r.message.find("translational kinetic energy") != std::string::npos);
+    }
+    // the spin is exactly undamped: the floor's torque on it is zero to the last bit
+    CHECK(p.wz[0] == wz);
+    CHECK(p.z[0] < 0.5);  // resting on the floor (overlap under its weight)
+  }
+}

@@ -438,7 +438,9 @@ struct Ensemble {
 
 const Ensemble& bumpy_ensemble() {
   static const Ensemble ens = [] {
-    const std::string dir = test::scratch("lammps_roundtrip_run");
+    // ctest runs the two test cases that share it as separate processes, possibly at once:
+    // a folder per process (a shared one was removed under the other's feet)
+    const std::string dir = test::scratch("lammps_roundtrip_run_" + std::to_string(getpid()));
     ensemble::EnsembleOptions o;
     o.experiment = test::write_json(dir + "/bumpy.json", bumpy_box());
     o.out = dir + "/out";
@@ -463,8 +465,8 @@ TEST_CASE("a forceline state written as LAMMPS dumps and imported back gives the
   ensemble::ParticleState ref = ensemble::read_state(ens.state);
   REQUIRE(ref.is_static);
   ensemble::canonical_order(ref);
-  const std::string a = test::scratch("lammps_roundtrip_a");
-  const std::string b = test::scratch("lammps_roundtrip_b");
+  const std::string a = test::scratch("lammps_roundtrip_a_" + std::to_string(getpid()));
+  const std::string b = test::scratch("lammps_roundtrip_b_" + std::to_string(getpid()));
   std::filesystem::create_directories(ensemble::realisation_dir(a, 0));
   std::filesystem::create_directories(ensemble::realisation_dir(b, 0));
   const std::string state_a = ensemble::realisation_dir(a, 0) + "/state.h5";
