@@ -743,12 +743,12 @@ std::array<double, 2> Simulation::kinetic_energy(const Particles& p, std::size_t
   return {0.5 * m * v2, 0.5 * kInertia * m * p.radius[i] * p.radius[i] * w2};
 }
 
-double Simulation::kinetic_energy() const {
+double Simulation::kinetic_energy(bool translational_only) const {
   double e = 0.0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
     if (p_.flags[i] & kFrozen) continue;
     const auto k = kinetic_energy(p_, i);
-    e += k[0] + k[1];
+    e += translational_only ? k[0] : k[0] + k[1];
   }
   return e;
 }

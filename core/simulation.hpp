@@ -92,8 +92,9 @@ class Simulation {
   const NeighborRows& neighbors() const { return nlist_.rows(); }
   std::int64_t rebuild_count() const { return rebuilds_; }
 
-  // Translational plus rotational kinetic energy of the mobile particles.
-  double kinetic_energy() const;
+  // Translational plus rotational kinetic energy of the mobile particles (translational
+  // only if asked: LAMMPS' `compute ke`).
+  double kinetic_energy(bool translational_only = false) const;
   // The same split for particle i: {translational, rotational} (I = 2/5 m r^2).
   static std::array<double, 2> kinetic_energy(const Particles& p, std::size_t i);
   std::size_t mobile_count() const;

@@ -280,16 +280,9 @@ core::Simulation make_simulation(const Experiment& e, std::int64_t& next_id) {
 
 // Kinetic energy per mobile grain as the static test reads it (e.static_translational_only).
 double static_energy_per_grain(const Experiment& e, const core::Simulation& sim) {
-  const core::Particles& p = sim.particles();
-  double sum = 0;
-  std::size_t mobile = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.flags[i] & core::kFrozen) continue;
-    const auto [tr, rot] = core::Simulation::kinetic_energy(p, i);
-    sum += e.static_translational_only ? tr : tr + rot;
-    ++mobile;
-  }
-  return mobile > 0 ? sum / static_cast<double>(mobile) : 0.0;
+  const std::size_t mobile = sim.mobile_count();
+  return mobile > 0 ? sim.kinetic_energy(e.static_translational_only) / static_cast<double>(mobile)
+                    : 0.0;
 }
 
 // Which grain holds the most kinetic energy, for the message of a run that ended not
