@@ -108,7 +108,6 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
   cur_.s0.resize(npairs);
   cur_.s1.resize(npairs);
   cur_.s2.resize(npairs);
-  cur_.image.resize(npairs);
   for (int t = 0; t < threads; ++t) {
     const auto b = chunk(t).first;
     std::copy(thread_j_[static_cast<std::size_t>(t)].begin(),
@@ -141,9 +140,6 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
         cur_.s0[uk] = s[0];
         cur_.s1[uk] = s[1];
         cur_.s2[uk] = s[2];
-        const auto uj = static_cast<std::size_t>(cur_.j[uk]);
-        cur_.image[uk] =
-            image_code(*in.box, in.x[i], in.y[i], in.z[i], in.x[uj], in.y[uj], in.z[uj]);
       }
     }
   };
@@ -157,21 +153,25 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
     }
   }
   cur_.mark_live();
+  cur_.mark_images(in);
 
   partition(threads);
+}
+
+void NeighborRows::mark_images(const NeighborInput& in) {
+  image.resize(pairs());
+  for (std::size_t i = 0; i < rows(); ++i)
+    for (auto k = static_cast<std::size_t>(offsets[i]);
+         k < static_cast<std::size_t>(offsets[i + 1]); ++k) {
+      const auto uj = static_cast<std::size_t>(j[k]);
+      image[k] = image_code(*in.box, in.x[i], in.y[i], in.z[i], in.x[uj], in.y[uj], in.z[uj]);
+    }
 }
 
 void NeighborList::restore(NeighborRows rows, int threads, const NeighborInput& in) {
   cur_ = std::move(rows);
   cur_.mark_live();  // a checkpoint holds the history, not the flags or the images
-  cur_.image.resize(cur_.pairs());
-  for (std::size_t i = 0; i < cur_.rows(); ++i)
-    for (auto k = static_cast<std::size_t>(cur_.offsets[i]);
-         k < static_cast<std::size_t>(cur_.offsets[i + 1]); ++k) {
-      const auto uj = static_cast<std::size_t>(cur_.j[k]);
-      cur_.image[k] =
-          image_code(*in.box, in.x[i], in.y[i], in.z[i], in.x[uj], in.y[uj], in.z[uj]);
-    }
+  cur_.mark_images(in);
   old_ = NeighborRows{};
   partition(std::max(1, threads));
 }

@@ -30,6 +30,9 @@ struct NeighborRows {
   // force loop then skips the per-axis tests (imaged_separation).
   std::vector<std::uint8_t> image;
 
+  // image[k] for every pair, from the positions (after a build, and on restore).
+  void mark_images(const struct NeighborInput& in);
+
   // live[k] = (history of k is not +0.0 in all three components), for every pair; -0.0
   // counts as live (a carried history negated), so that the loop turns it into +0.0 as it
   // did before the flags existed: the bits of every result stay those of a plain loop.
