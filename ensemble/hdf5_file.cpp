@@ -476,17 +476,15 @@ std::string Group::string_attribute(const std::string& name) const {
   Handle space(H5Aget_space(a.get()));
   if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
     throw Error(where("") + ": attribute '" + name + "' is not a string");
-  if (H5Tis_variable_str(type.get()) > 0) {
-    Handle mem(H5Tcopy(H5T_C_S1));
-    H5Tset_size(mem.get(), H5T_VARIABLE);
-    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
-    char* p = nullptr;
-    if (H5Aread(a.get(), mem.get(), &p) < 0 || !p)
-      fail(where(""), "cannot read attribute '" + name + "'");
-    std::string s(p);
-    H5free_memory(p);
-    return s;
-  }
+  // forceline writes fixed-length strings only (set_attribute). A variable-length one is
+  // read through the global heap, which has no checksum, and libhdf5 1.10 loops or crashes
+  // on a damaged heap collection (seen by fuzz_state: a changed object size in the
+  // collection held H5HG_read for good), so such an attribute is refused unread
+  const htri_t variable = H5Tis_variable_str(type.get());
+  if (variable != 0)
+    throw Error(where("") + ": attribute '" + name +
+                "' is a variable-length string; forceline writes fixed-length ones (not a "
+                "forceline file, or a damaged one)");
   const std::size_t n = H5Tget_size(type.get());
   std::string s(n, '\0');
   if (H5Aread(a.get(), type.get(), s.data()) < 0)

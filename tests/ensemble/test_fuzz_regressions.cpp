@@ -121,3 +121,28 @@ TEST_CASE("fuzz regression inputs: what the readers say about the ones that foun
     CHECK(m.find(k.expect) != std::string::npos);
   }
 }
+
+TEST_CASE("a variable-length string attribute is refused before libhdf5 reads its heap") {
+  // vlen_string_heap_loop.h5: a root attribute 'format' stored as a variable-length string
+  // whose global heap collection has one byte changed in an object's size (written with
+  // the HDF5 C API, then edited); `h5dump -A` on it does not return (libhdf5 1.10.8), as
+  // fuzz_state's timeout in CI did not. forceline never writes such strings, so the reader
+  // names the attribute and stops without touching the heap.
+  const std::string path =
+      std::string(FORCELINE_SOURCE_DIR) + "/tests/data/fuzz/state/vlen_string_heap_loop.h5";
+  [[maybe_unused]] const LibraryLeaksIgnored ignored;
+  for (int reader = 0; reader < 3; ++reader) {
+    CAPTURE(reader);
+    try {
+      if (reader == 0) (void)ensemble::read_state(path);
+      if (reader == 1) (void)ensemble::read_state_header(path);
+      if (reader == 2) (void)ensemble::read_checkpoint(path);
+      FAIL("the file was read");
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      CHECK(what.find(path) != std::string::npos);
+      CHECK(what.find("attribute 'format' is a variable-length string") != std::string::npos);
+    }
+  }
+  CHECK(H5Fget_obj_count(static_cast<hid_t>(H5F_OBJ_ALL), H5F_OBJ_ALL) == 0);
+}
