@@ -203,6 +203,31 @@ std::vector<Stored> stored_parts(hid_t set, const std::string& where) {
   return out;
 }
 
+// The bytes of one chunk of a dataset forceline wrote (chunked, Fletcher32 the only filter),
+// from its creation properties; an Error names any other layout or filter.
+std::uint64_t checked_chunk_bytes(hid_t set, const std::string& where, int rank,
+                                  std::size_t element) {
+  Handle dcpl(H5Dget_create_plist(set));
+  if (!dcpl.valid()) fail(where, "cannot read the creation properties");
+  const std::string foreign =
+      " (forceline stores data in chunks with a Fletcher32 checksum: a damaged or foreign file)";
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) throw Error(where + ": not chunked" + foreign);
+  unsigned flags = 0;
+  std::size_t nvalues = 0;
+  if (H5Pget_nfilters(dcpl.get()) != 1 ||
+      H5Pget_filter2(dcpl.get(), 0, &flags, &nvalues, nullptr, 0, nullptr, nullptr) !=
+          H5Z_FILTER_FLETCHER32)
+    throw Error(where + ": filters other than the one Fletcher32 checksum" + foreign);
+  hsize_t dims[2] = {0, 0};
+  if (H5Pget_chunk(dcpl.get(), 2, dims) != rank)
+    throw Error(where + ": a chunk of another rank" + foreign);
+  double bytes = static_cast<double>(element);
+  for (int d = 0; d < rank; ++d) bytes *= static_cast<double>(dims[d]);
+  if (bytes < 1 || bytes > 4.0 * 1024 * 1024 * 1024)
+    throw Error(where + ": a chunk of implausible size" + foreign);
+  return static_cast<std::uint64_t>(bytes);
+}
+
 template <class T>
 std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::string& name,
                             std::size_t cols) {
@@ -237,6 +262,10 @@ std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::stri
   std::vector<T> v(s.rows * s.cols);
   if (!v.empty()) {
     if (storage == 0) throw Error(where + ": the dataset has no stored data");
+    // forceline stores every non-empty dataset in chunks with a Fletcher32 checksum and no
+    // other filter (write_dataset); anything else is not its data or has a damaged header
+    // and would reach H5Dread unchecked
+    const std::uint64_t chunk_bytes = checked_chunk_bytes(set.get(), where, s.rank, sizeof(T));
     // a damaged chunk record must not reach H5Dread: libhdf5 allocates what it says
     // (fuzzing found 4 GiB), and a chunk with its filters skipped bypasses the checksum
     const auto parts = stored_parts(set.get(), where);
@@ -246,6 +275,14 @@ std::vector<T> read_dataset(hid_t loc, const std::string& where, const std::stri
                     " bytes at " + std::to_string(parts[k].offset) +
                     ") lies beyond the end of the file (" + std::to_string(file_bytes) +
                     " bytes): a damaged chunk index");
+      // libhdf5 1.10.8 copies a whole chunk out of what the filter returned without
+      // comparing the two sizes (fuzzing: a chunk record of 99 bytes for 15 doubles, read
+      // 21 bytes past the buffer): a stored chunk is its values and the 4 checksum bytes
+      if (parts[k].size != chunk_bytes + 4)
+        throw Error(where + ": chunk " + std::to_string(k) + " is stored in " +
+                    std::to_string(parts[k].size) + " bytes where " + std::to_string(chunk_bytes) +
+                    " bytes of values and a 4-byte checksum need " +
+                    std::to_string(chunk_bytes + 4) + " (a damaged chunk record)");
       if (parts[k].filter_mask != 0)
         throw Error(where + ": chunk " + std::to_string(k) +
                     " is stored without its Fletcher32 checksum (a damaged chunk record)");

@@ -36,8 +36,12 @@ std::vector<std::string> inputs(const std::string& kind) {
 // instead (H5Fget_obj_count), so a leak of ours still fails the test.
 struct LibraryLeaksIgnored {
 #ifdef FORCELINE_LSAN
-  LibraryLeaksIgnored() { __lsan_disable(); }
-  ~LibraryLeaksIgnored() { __lsan_enable(); }
+  LibraryLeaksIgnored() {
+    __lsan_disable();
+  }
+  ~LibraryLeaksIgnored() {
+    __lsan_enable();
+  }
 #endif
 };
 
@@ -104,8 +108,14 @@ TEST_CASE("fuzz regression inputs: what the readers say about the ones that foun
   // a metadata entry claiming 960 GiB: libhdf5 asks malloc for it inside H5C_protect; glibc
   // returns NULL and the library reports the failure (ASan's allocator aborted instead,
   // until the sanitizer runs were told allocator_may_return_null=1, as glibc behaves)
+  // a chunk record of 99 bytes for a chunk of 15 doubles (124 bytes with the checksum):
+  // libhdf5 copied 120 bytes out of the 99-byte buffer (ASan: heap-buffer-overflow in
+  // H5VM_memcpyvv); now refused before the read
   const Known known[] = {
       {"checkpoint_chunk_size_4GiB.h5", "lies beyond the end of the file"},
+      {"chunk_record_short.h5",
+       "/particles/wx: chunk 0 is stored in 99 bytes where 120 bytes "
+       "of values and a 4-byte checksum need 124"},
       {"metadata_entry_960GiB.h5", "cannot open the HDF5 file"},
   };
   for (const auto& k : known) {
