@@ -253,9 +253,10 @@ TEST_CASE(
   REQUIRE(!ensemble::read_checkpoint(good[1]).dynamic.rows.j.empty());
 
   // h5py rewrites the file in its own layout (its default format: no metadata checksums,
-  // contiguous datasets without Fletcher32) with /particles/x as float32
+  // contiguous datasets without Fletcher32), with /particles/x as float32 when asked
   const std::string h5py_copy = R"(import sys, h5py
 src, dst = h5py.File(sys.argv[1], 'r'), h5py.File(sys.argv[2], 'w')
+as_f4 = sys.argv[3] == 'f4'
 def attrs(a, b):
     for k, v in a.attrs.items():
         b.attrs[k] = v
@@ -266,7 +267,7 @@ def copy(a, b):
             copy(obj, b.create_group(name))
         else:
             data = obj[()]
-            if obj.name == '/particles/x':
+            if as_f4 and obj.name == '/particles/x':
                 data = data.astype('f4')
             attrs(obj, b.create_dataset(name, data=data))
 copy(src, dst)
@@ -336,9 +337,17 @@ copy(src, dst)
          if (python.empty()) return false;
          const std::string src = bad + ".src";
          fs::rename(bad, src);
-         return run_h5py(python, h5py_copy, src + " " + bad);
+         return run_h5py(python, h5py_copy, src + " " + bad + " f4");
        },
        {"@: /particles/x: expected float64 elements"}},
+      {"h5py's layout, the same values (contiguous, no checksum)",
+       [&](const std::string& bad, Kind, std::size_t) {
+         if (python.empty()) return false;
+         const std::string src = bad + ".src";
+         fs::rename(bad, src);
+         return run_h5py(python, h5py_copy, src + " " + bad + " f8");
+       },
+       {"@: /", ": not chunked (forceline stores data in chunks with a Fletcher32 checksum"}},
       {"/particles a dataset, not a group",
        [](const std::string& bad, Kind, std::size_t) {
          auto f = ensemble::h5::File::open(bad, true);
