@@ -272,6 +272,15 @@ def copy(a, b):
             attrs(obj, b.create_dataset(name, data=data))
 copy(src, dst)
 )";
+  // the file rewritten by h5py_copy; "f4" also stores /particles/x as float32
+  const auto h5py_rewrite = [&](std::string mode) {
+    return [&, mode](const std::string& bad, Kind, std::size_t) {
+      if (python.empty()) return false;
+      const std::string src = bad + ".src";
+      fs::rename(bad, src);
+      return run_h5py(python, h5py_copy, src + " " + bad + " " + mode);
+    };
+  };
   const Damage damages[] = {
       {"a flipped byte in a dataset's payload (Fletcher32)",
        [](const std::string& bad, Kind, std::size_t) {
@@ -333,20 +342,10 @@ copy(src, dst)
        },
        {"@: not a forceline file (no 'format' attribute"}},
       {"h5py's layout, /particles/x as float32",
-       [&](const std::string& bad, Kind, std::size_t) {
-         if (python.empty()) return false;
-         const std::string src = bad + ".src";
-         fs::rename(bad, src);
-         return run_h5py(python, h5py_copy, src + " " + bad + " f4");
-       },
+       h5py_rewrite("f4"),
        {"@: /particles/x: expected float64 elements"}},
       {"h5py's layout, the same values (contiguous, no checksum)",
-       [&](const std::string& bad, Kind, std::size_t) {
-         if (python.empty()) return false;
-         const std::string src = bad + ".src";
-         fs::rename(bad, src);
-         return run_h5py(python, h5py_copy, src + " " + bad + " f8");
-       },
+       h5py_rewrite("f8"),
        {"@: /", ": not chunked (forceline stores data in chunks with a Fletcher32 checksum"}},
       {"/particles a dataset, not a group",
        [](const std::string& bad, Kind, std::size_t) {
