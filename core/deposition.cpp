@@ -218,6 +218,14 @@ void add_bumpy_side_wall(Particles& p, double inner, int side, double y0, double
   }
 }
 
+std::size_t remove_fallen_below_box(Simulation& sim) {
+  const SimulationConfig& cfg = sim.config();
+  if (cfg.box.periodic[2] || !(cfg.gravity[2] < 0)) return 0;
+  DeletionRule below;
+  below.z_below = cfg.box.lo[2];
+  return apply_deletion(sim, below);
+}
+
 }  // namespace forceline::core
 
 namespace forceline::core {

@@ -305,10 +305,18 @@ std::string most_energetic_grain(const core::Particles& p) {
   if (best <= 0 || total <= 0) return "";
   std::ostringstream m;
   m.precision(3);
-  m << "; " << 100 * best / total << " % of it in grain id " << p.id[k] << " at (" << p.x[k]
-    << ", " << p.y[k] << ", " << p.z[k] << "), " << 100 * best_rot / best << " % of that rotational";
+  m << "; " << 100 * best / total << " % of it in grain id " << p.id[k] << " at (" << p.x[k] << ", "
+    << p.y[k] << ", " << p.z[k] << "), " << 100 * best_rot / best << " % of that rotational";
   return m.str();
 }
+// The end of the message of a run that lost grains below the box (nothing where a base
+// holds every grain).
+std::string fallen_note(const RunProgress& g) {
+  if (g.fallen == 0) return "";
+  return "; " + std::to_string(g.fallen) +
+         " grains fell below the box (through a gap in the base?) and were removed";
+}
+
 }  // namespace
 
 RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index)
@@ -348,6 +356,10 @@ bool RealisationRunner::check() {
     dep_.update_release(sim_);
   }
   if (e_.deletion) g.removed += static_cast<std::int64_t>(core::apply_deletion(sim_, *e_.deletion));
+  if (const auto fallen = static_cast<std::int64_t>(core::remove_fallen_below_box(sim_))) {
+    g.removed += fallen;
+    g.fallen += fallen;
+  }
   const auto mobile = static_cast<std::int64_t>(sim_.mobile_count());
   if (g.stage == 0 && !g.pouring_done && e_.level_window > 0 && t >= e_.level_start &&
       t - g.level_time >= e_.level_window) {
@@ -394,8 +406,9 @@ bool RealisationRunner::check() {
         g.is_static = true;
         std::ostringstream m;
         m << "static: " << (e_.static_translational_only ? "translational " : "")
-          << "kinetic energy per mobile particle below " << e_.static_threshold
-          << " m_p g d_p for " << e_.static_window << " time units (t = " << t << ")";
+          << "kinetic energy per mobile particle below " << e_.static_threshold << " m_p g d_p for "
+          << e_.static_window << " time units (t = " << t << ")";
+        m << fallen_note(g);
         g.message = m.str();
         return true;
       }
@@ -408,8 +421,9 @@ bool RealisationRunner::check() {
     g.is_static = false;
     std::ostringstream m;
     m << "time limit " << e_.max_time << " reached before the static state ("
-      << (e_.static_translational_only ? "translational " : "") << "KE per particle " << last_ke_ << ", threshold " << e_.static_threshold
-      << most_energetic_grain(sim_.particles()) << "): stored as NOT static";
+      << (e_.static_translational_only ? "translational " : "") << "KE per particle " << last_ke_
+      << ", threshold " << e_.static_threshold << most_energetic_grain(sim_.particles())
+      << "): stored as NOT static" << fallen_note(g);
     g.message = m.str();
     return true;
   }

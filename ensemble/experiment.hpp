@@ -47,7 +47,7 @@ struct Experiment {
   std::optional<core::DeletionRule> deletion;
   // stop pouring when the retained count grows by less than `level_growth` over `level_window`
   double level_window = 0, level_growth = 0.01;
-  double level_start = 0;  // no level-off test before this time
+  double level_start = 0;        // no level-off test before this time
   double check_interval = 0.01;  // time between insertion/deletion/static checks
   double static_threshold = 1e-10, static_window = 1.0;
   // the energy the static test reads: translational plus rotational (SPEC, the default), or
@@ -84,7 +84,8 @@ struct RunProgress {
   double level_time = 0;         // start of the current levelling window
   std::int64_t level_count = 0;  // retained count at its start
   double below_since = -1;       // static-state window start
-  std::int64_t removed = 0;      // deleted grains
+  std::int64_t removed = 0;      // deleted grains, the fallen ones included
+  std::int64_t fallen = 0;       // grains removed below the box (core::remove_fallen_below_box)
   bool finished = false, is_static = false;
   std::string message;
 };

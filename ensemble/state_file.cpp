@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 
 // Tripwires: a field added to one of these structs must be added to the checkpoint writer
 // and reader below (and to docs/FORMATS.md), or a resumed run would silently lose it.
-static_assert(sizeof(RunProgress) == 80, "RunProgress changed: update ensemble/state_file.cpp");
+static_assert(sizeof(RunProgress) == 88, "RunProgress changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Wall) == 112, "core::Wall changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemble/state_file.cpp");
 // (NeighborRows::live and image are derived from the history and positions on restore)
@@ -614,6 +614,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       g.set_attribute("level_count", p.level_count);
       g.set_attribute("below_since", p.below_since);
       g.set_attribute("removed", p.removed);
+      g.set_attribute("fallen", p.fallen);
       g.set_attribute("finished", p.finished);
       g.set_attribute("is_static", p.is_static);
       g.set_attribute("message", p.message);
@@ -718,6 +719,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     p.level_count = g.integer_attribute("level_count");
     p.below_since = g.number_attribute("below_since");
     p.removed = g.integer_attribute("removed");
+    // absent from the checkpoints written before it was counted (then none fell, or the
+    // message will not say so)
+    p.fallen = g.has_attribute("fallen") ? g.integer_attribute("fallen") : 0;
     p.finished = g.integer_attribute("finished") != 0;
     p.is_static = g.integer_attribute("is_static") != 0;
     p.message = g.string_attribute("message");

@@ -256,6 +256,28 @@ TEST_CASE("a tiny 2-D pile reaches the static state, deleting what falls off the
   CHECK(run.simulation().kinetic_energy() / static_cast<double>(r.retained) < 1e-10);
 }
 
+TEST_CASE("grains that fall below the box are removed and named, so the pile still stops") {
+  // the tiny pile without its deletion rule: what rolls off the row (|x| > 8) falls past
+  // the base, out through the box's floor face at z = -2, and nothing below brings it back;
+  // kept, it would fall for ever and hold the energy above the threshold to max_time
+  json j = tiny_pile();
+  j.erase("deletion");
+  const auto e = ensemble::read_experiment(j, "tiny.json");
+  ensemble::RealisationRunner run(e, 0);
+  const auto r = run.run();
+  MESSAGE(r.message << "; retained " << r.retained << " of " << r.inserted << " at t = " << r.time);
+  CHECK(r.is_static);
+  CHECK(r.time < e.max_time);
+  CHECK(r.inserted == 100);
+  REQUIRE(r.removed > 0);  // the deleting run of the same pile removes grains off the rim
+  CHECK(r.retained + r.removed == r.inserted);
+  CHECK(r.message.find("; " + std::to_string(r.removed) + " grains fell below the box") !=
+        std::string::npos);
+  const auto& p = run.simulation().particles();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!(p.flags[i] & core::kFrozen)) CHECK(p.z[i] >= -2.0);
+}
+
 TEST_CASE("a pile pours until the retained count levels off, never before level_off/start") {
   // The tiny pile with a cap far above what its rim holds, so only the level-off can end
   // the pour. The first levelling window opens at `start`, so the earliest end is
