@@ -89,19 +89,33 @@ def silo(name, dim, W, H, walls, P=25.0, scale=1.0, seed=1):
 
 def peripheral(name, scale, seed=1):
     """Cylindrical silo R = 40 filled by raining into the annulus R_i = 30 .. R, then the
-    inner tube is lifted at 0.8 sqrt(g d_p) (SPEC section 3). H = 52 at the periphery."""
+    inner tube is lifted at 0.8 sqrt(g d_p) (SPEC section 3). H = 52 at the periphery.
+
+    The count is what the final state holds: the whole cylinder up to H at the wall under a
+    free surface sloping inwards at the paper's 23 deg, V = pi R^2 (H - R tan(23) / 3), at
+    packing 0.6 with the mean grain volume of diameters uniform in 0.8..1.2 (0.5445, not
+    pi/6). Before the lift all of it stands in the annulus, loosely packed against two walls
+    (0.53 measured at scale 1/4; 0.5 taken), so the rain region starts above that column: a region
+    inside the column blocks the rain short of the count (a run of an earlier version of
+    this file stalled at 2068-2081 of 2354 grains with the annulus full to the region)."""
     R, Ri, H = 40 * scale, 30 * scale, 52 * scale
-    annulus_vol = math.pi * (R * R - Ri * Ri) * H * 1.15
-    count = int(annulus_vol * 0.6 / (math.pi / 6))
-    Hd = H + 10 * scale
+    grain_volume = (1.2 ** 4 - 0.8 ** 4) / (4 * 0.4) * math.pi / 6
+    final_vol = math.pi * R * R * (H - R * math.tan(math.radians(23)) / 3)
+    count = int(final_vol * 0.6 / grain_volume)
+    column = count * grain_volume / (0.5 * math.pi * (R * R - Ri * Ri))
+    Hd = column + 10 * scale
     Ld = 40 * scale
+    # the disk reaches half a diameter past the outer wall, so the lattice is whole inside
+    # it: clipped at r = R it left holes at the rim that grains fell through
+    disk = R + 0.5
     return {"name": name, "geometry": "cylindrical_silo", "dimension": 3, "scale": scale,
             "seed": seed, **MODEL,
             "box": {"lo": [-R - 2, -R - 2, -2], "hi": [R + 2, R + 2, Hd + Ld + 2 * H + 4]},
             "walls": [{"type": "cylinder", "name": "outer", "radius": R, "mu": 0.5},
                       {"type": "cylinder", "name": "tube", "radius": Ri, "zlo": 0.0,
                        "zhi": Hd + Ld, "mu": 0.5}],
-            "bumpy_base": {"top": 0.0, "x": [-R, R], "y": [-R, R], "disk_radius": R},
+            "bumpy_base": {"top": 0.0, "x": [-disk - 0.5, disk + 0.5],
+                           "y": [-disk - 0.5, disk + 0.5], "disk_radius": disk},
             "deposition": {"region": {"shape": "annulus", "centre": [0, 0],
                                       "inner_radius": Ri + 0.6, "radius": R - 0.6,
                                       "z": [Hd, Hd + Ld]},
