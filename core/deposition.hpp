@@ -90,10 +90,9 @@ struct DeletionRule {
 // Applies the rule; returns how many particles were removed.
 std::size_t apply_deletion(Simulation& sim, const DeletionRule& rule);
 // Removes the mobile particles below the box's lower z face when z is not periodic and
-// gravity points down (-z): under
-// gravity nothing brings them back (they fell past the base, e.g. through a gap between a
-// bumpy disk and a silo wall), and a grain falling for ever would hold the static test open
-// to max_time. Returns how many were removed.
+// gravity points down (-z): nothing brings them back (they fell past the base, e.g. through
+// a gap between a bumpy disk and a silo wall), and a grain falling for ever would hold the
+// static test open to max_time. Returns how many were removed.
 std::size_t remove_fallen_below_box(Simulation& sim);
 
 // The static state (SPEC section 2): kinetic energy per mobile particle below a threshold
