@@ -450,9 +450,11 @@ struct FlResult {
   fc::PhaseTimers timers;
 };
 
-FlResult run_forceline(const State& s, std::int64_t steps, int threads) {
+FlResult run_forceline(const State& s, std::int64_t steps, int threads,
+                       fc::PairKernel kernel = fc::PairKernel::automatic) {
   fc::SimulationConfig cfg = s.cfg;
   cfg.threads = threads;
+  cfg.kernel = kernel;
   fc::Simulation sim(cfg, s.p);
   sim.setup();
   sim.timers().reset();
@@ -490,21 +492,26 @@ struct Row {
   std::int64_t steps = 0;
   double neigh = 0;
   double fl_ns = 0, lmp_ns = -1;
+  double generic_ns = -1;  // the generic pair loop, where the run-time choice was another
   std::string note;
 };
 
 void print_table(const std::vector<Row>& rows) {
-  std::printf("\n%-28s %8s %6s %7s %12s %12s %7s\n", "case", "N", "steps", "neigh/p",
-              "forceline ns", "LAMMPS ns", "ratio");
+  std::printf("\n%-28s %8s %6s %7s %12s %12s %7s %10s %7s\n", "case", "N", "steps", "neigh/p",
+              "forceline ns", "LAMMPS ns", "ratio", "generic ns", "ratio");
   for (const auto& r : rows) {
     if (r.n == 0) {
       std::printf("%-28s %s\n", r.label.c_str(), r.note.c_str());
       continue;
     }
-    std::printf("%-28s %8zu %6lld %7.2f %12.1f %12s %7s %s\n", r.label.c_str(), r.n,
-                static_cast<long long>(r.steps), r.neigh, r.fl_ns,
-                r.lmp_ns > 0 ? fmt("%.1f", r.lmp_ns).c_str() : "-",
-                r.lmp_ns > 0 ? fmt("%.3f", r.fl_ns / r.lmp_ns).c_str() : "-", r.note.c_str());
+    std::printf(
+        "%-28s %8zu %6lld %7.2f %12.1f %12s %7s %10s %7s %s\n", r.label.c_str(), r.n,
+        static_cast<long long>(r.steps), r.neigh, r.fl_ns,
+        r.lmp_ns > 0 ? fmt("%.1f", r.lmp_ns).c_str() : "-",
+        r.lmp_ns > 0 ? fmt("%.3f", r.fl_ns / r.lmp_ns).c_str() : "-",
+        r.generic_ns > 0 ? fmt("%.1f", r.generic_ns).c_str() : "-",
+        r.generic_ns > 0 && r.lmp_ns > 0 ? fmt("%.3f", r.generic_ns / r.lmp_ns).c_str() : "-",
+        r.note.c_str());
   }
 }
 
@@ -524,13 +531,23 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
   best.seconds = std::numeric_limits<double>::infinity();
   LmpResult lbest;
   lbest.loop_s = std::numeric_limits<double>::infinity();
-  std::vector<double> fl_all, lmp_all;
+  std::vector<double> fl_all, lmp_all, generic_all;
+  // where the run-time choice is not the generic loop, that one is timed too, in the same
+  // repeats (the default build's two loops, docs/PERFORMANCE.md)
+  const fc::PairKernel kernel = fc::resolve_pair_kernel(s.cfg.kernel);
+  const bool also_generic = kernel != fc::PairKernel::generic;
+  double generic_best = std::numeric_limits<double>::infinity();
   std::string dir = o.work + "/" + label;
   std::replace(dir.begin() + static_cast<std::ptrdiff_t>(o.work.size()) + 1, dir.end(), ' ', '_');
   for (int r = 0; r < o.repeat; ++r) {
     FlResult f = run_forceline(s, steps, threads);
     fl_all.push_back(ns_per(f.seconds, s.p.size(), steps));
     if (f.seconds < best.seconds) best = f;
+    if (also_generic) {
+      const FlResult g = run_forceline(s, steps, threads, fc::PairKernel::generic);
+      generic_all.push_back(ns_per(g.seconds, s.p.size(), steps));
+      generic_best = std::min(generic_best, g.seconds);
+    }
     if (lammps) {
       LmpResult l = run_lammps(dir, s, steps, ranks);
       if (!l.ok) {
@@ -550,6 +567,7 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
   row.steps = steps;
   row.neigh = best.pairs_per_particle;
   row.fl_ns = ns_per(best.seconds, s.p.size(), steps);
+  if (also_generic) row.generic_ns = ns_per(generic_best, s.p.size(), steps);
   if (lbest.ok) row.lmp_ns = ns_per(lbest.loop_s, s.p.size(), steps);
   row.note = "thr=" + std::to_string(threads) + " np=" + std::to_string(ranks);
   rows.push_back(row);
@@ -564,6 +582,7 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
          {"threads", threads},
          {"forceline",
           {{"ns_per_particle_step", row.fl_ns},
+           {"pair_kernel", fc::pair_kernel_name(kernel)},
            {"all_ns", fl_all},
            {"listed_pairs_per_particle", best.pairs_per_particle},
            {"contacts_per_particle", best.contacts_per_particle},
@@ -571,6 +590,8 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
            {"ke_per_particle_end", best.ke_end},
            {"phases_ns", timers_json(best.timers, s.p.size(), steps)}}},
          {"settle_ke_per_particle", s.settle_ke}};
+  if (also_generic)
+    j["forceline_generic"] = {{"ns_per_particle_step", row.generic_ns}, {"all_ns", generic_all}};
   if (lbest.ok) {
     j["lammps"] = {{"ns_per_particle_step", row.lmp_ns},
                    {"all_ns", lmp_all},
@@ -578,6 +599,7 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
                    {"neighs_per_atom", lbest.neighs_per_atom},
                    {"neighbor_builds", lbest.builds}};
     j["ratio"] = row.fl_ns / row.lmp_ns;
+    if (also_generic) j["ratio_generic"] = row.generic_ns / row.lmp_ns;
   } else if (!lbest.error.empty()) {
     j["lammps"] = {{"error", lbest.error}};
   }
@@ -724,6 +746,7 @@ int main(int argc, char** argv) {
   out["load_before"] = load;
   out["git"] = shell_out("git -C '" FORCELINE_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null");
   out["quick"] = o.quick;
+  out["pair_kernel"] = fc::pair_kernel_name(fc::resolve_pair_kernel(fc::PairKernel::automatic));
   out["settings"] = {{"contact", "hooke/history kn 2e5 kt 2/7 kn gamma_n 50 gamma_t 0 mu 0.5"},
                      {"wall", "wall/gran hooke/history, same parameters, mu 0.5"},
                      {"dt", 1e-4},

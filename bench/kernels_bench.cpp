@@ -165,26 +165,32 @@ int main(int argc, char** argv) {
                 static_cast<double>(in.size()) / n);
   }
 
-  // 3. phases of a full step, at 1 and 2 threads
-  for (int threads : {1, 2}) {
-    fc::SimulationConfig c = cfg;
-    c.threads = threads;
-    fc::PhaseTimers best;
-    double best_total = std::numeric_limits<double>::infinity();
-    for (int r = 0; r < repeat; ++r) {
-      fc::Simulation sim(c, p);
-      sim.setup();
-      sim.timers().reset();
-      sim.run(steps);
-      if (sim.timers().total() < best_total) best_total = sim.timers().total(), best = sim.timers();
+  // 3. phases of a full step, at 1 and 2 threads, with each pair loop this CPU runs
+  std::vector<fc::PairKernel> kernels{fc::PairKernel::generic};
+  if (fc::avx512_kernel_available()) kernels.insert(kernels.begin(), fc::PairKernel::avx512);
+  for (const fc::PairKernel kernel : kernels)
+    for (int threads : {1, 2}) {
+      fc::SimulationConfig c = cfg;
+      c.threads = threads;
+      c.kernel = kernel;
+      fc::PhaseTimers best;
+      double best_total = std::numeric_limits<double>::infinity();
+      for (int r = 0; r < repeat; ++r) {
+        fc::Simulation sim(c, p);
+        sim.setup();
+        sim.timers().reset();
+        sim.run(steps);
+        if (sim.timers().total() < best_total)
+          best_total = sim.timers().total(), best = sim.timers();
+      }
+      std::printf("step phases, %d thread(s), %s pair loop, ns/particle-step:", threads,
+                  fc::pair_kernel_name(kernel));
+      for (int ph = 0; ph < static_cast<int>(fc::Phase::count); ++ph) {
+        const auto e = static_cast<fc::Phase>(ph);
+        std::printf("  %s %.1f", fc::PhaseTimers::name(e),
+                    best.seconds(e) * 1e9 / (static_cast<double>(n) * steps));
+      }
+      std::printf("  total %.1f\n", best_total * 1e9 / (static_cast<double>(n) * steps));
     }
-    std::printf("step phases, %d thread(s), ns/particle-step:", threads);
-    for (int ph = 0; ph < static_cast<int>(fc::Phase::count); ++ph) {
-      const auto e = static_cast<fc::Phase>(ph);
-      std::printf("  %s %.1f", fc::PhaseTimers::name(e),
-                  best.seconds(e) * 1e9 / (static_cast<double>(n) * steps));
-    }
-    std::printf("  total %.1f\n", best_total * 1e9 / (static_cast<double>(n) * steps));
-  }
   return 0;
 }

@@ -49,10 +49,12 @@ struct ContactOutput {
 // force term (LAMMPS' convention; sqrt(delta)/2 for two unit spheres).
 // The kernel with the history switches fixed at compile time (a loop over a block of pairs
 // then has no branch: Simulation::pair_rows); Rescale is p.rescale_history.
+// always_inline: core/pair_rows_avx512.cpp must hold no out-of-line copy of it.
 template <ContactLaw Law, bool Update, bool Rescale>
-inline ContactOutput contact_force_fixed(const ContactParams& p, const ContactInput& c,
-                                         double& shear0, double& shear1, double& shear2,
-                                         double dt) {
+[[gnu::always_inline]] inline ContactOutput contact_force_fixed(const ContactParams& p,
+                                                                const ContactInput& c,
+                                                                double& shear0, double& shear1,
+                                                                double& shear2, double dt) {
   const double r = std::sqrt(c.rsq);
   const double rinv = 1.0 / r;
   const double rsqinv = 1.0 / c.rsq;

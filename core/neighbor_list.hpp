@@ -97,8 +97,8 @@ inline double separation(double xi, double xj, double L, bool periodic) {
 }
 
 // The image code (NeighborRows::image) of one pair: the periods separation() adds to j.
-inline std::uint8_t image_code(const Box& b, double xi, double yi, double zi, double xj,
-                               double yj, double zj) {
+inline std::uint8_t image_code(const Box& b, double xi, double yi, double zi, double xj, double yj,
+                               double zj) {
   const double d[3] = {xi - xj, yi - yj, zi - zj};
   unsigned code = 0;
   for (int a = 0; a < 3; ++a) {
@@ -113,7 +113,9 @@ inline std::uint8_t image_code(const Box& b, double xi, double yi, double zi, do
 }
 
 // xi - xj with j's image `code` (0, 1, 2 of one axis): the bits of separation().
-inline double imaged_separation(double xi, double xj, double L, unsigned code) {
+// (always_inline: core/pair_rows_avx512.cpp must hold no out-of-line copy of it.)
+[[gnu::always_inline]] inline double imaged_separation(double xi, double xj, double L,
+                                                       unsigned code) {
   if (code == 1) return xi - (xj + L);
   if (code == 2) return xi - (xj - L);
   return xi - xj;

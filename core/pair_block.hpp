@@ -41,8 +41,12 @@ struct PairBlock {
   alignas(64) double fs1[kCapacity], fs2[kCapacity], fs3[kCapacity];
 };
 
+// The functions below are always_inline: core/pair_rows_avx512.cpp builds the force loop
+// for AVX-512 and must hold no out-of-line copy of a function the generic code shares
+// (tests/check_kernel_isolation.cmake).
+
 // Pair u of the block as the law's input (friction mu).
-inline ContactInput pair_input(const PairBlock& b, int u, double mu) {
+[[gnu::always_inline]] inline ContactInput pair_input(const PairBlock& b, int u, double mu) {
   ContactInput c;
   c.delx = b.dx[u];
   c.dely = b.dy[u];
@@ -65,7 +69,8 @@ inline ContactInput pair_input(const PairBlock& b, int u, double mu) {
 
 // The contact law on pairs [0, m) of the block (particle-particle: friction p.mu).
 template <ContactLaw Law, bool Update, bool Rescale>
-inline void contact_block_fixed(const ContactParams& p, PairBlock& b, int m, double dt) {
+[[gnu::always_inline]] inline void contact_block_fixed(const ContactParams& p, PairBlock& b, int m,
+                                                       double dt) {
 #pragma omp simd
   for (int u = 0; u < m; ++u) {
     const ContactInput c = pair_input(b, u, p.mu);
@@ -86,8 +91,8 @@ inline void contact_block_fixed(const ContactParams& p, PairBlock& b, int m, dou
 }
 
 template <ContactLaw Law>
-inline void contact_block(const ContactParams& p, PairBlock& b, int m, bool update_history,
-                          double dt) {
+[[gnu::always_inline]] inline void contact_block(const ContactParams& p, PairBlock& b, int m,
+                                                 bool update_history, double dt) {
   if (!update_history)
     contact_block_fixed<Law, false, false>(p, b, m, dt);
   else if (p.rescale_history)

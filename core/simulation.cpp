@@ -1,5 +1,7 @@
 #include "core/simulation.hpp"
 
+#include "core/pair_rows.hpp"
+
 #include <omp.h>
 #include <algorithm>
 #include <cmath>
@@ -9,22 +11,6 @@
 namespace forceline::core {
 
 namespace {
-// One recorded contact from the kernel's input and output (pairs and walls alike).
-Contact make_contact(std::int32_t i, std::int32_t j, std::int32_t wall, const ContactInput& c,
-                     const ContactOutput& o) {
-  Contact k{i, j, wall};
-  k.nx = c.delx / o.r;
-  k.ny = c.dely / o.r;
-  k.nz = c.delz / o.r;
-  k.fnx = c.delx * o.ccel;
-  k.fny = c.dely * o.ccel;
-  k.fnz = c.delz * o.ccel;
-  k.ftx = o.fs1;
-  k.fty = o.fs2;
-  k.ftz = o.fs3;
-  k.overlap = c.radsum - o.r;
-  return k;
-}
 constexpr double kInertia = 0.4;  // solid sphere, I = 2/5 m r^2 (fix nve/sphere)
 
 template <class F>
@@ -44,7 +30,7 @@ void parallel_chunks(int threads, std::size_t n, F&& f) {
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, Particles particles)
-    : cfg_(std::move(config)), p_(std::move(particles)) {
+    : cfg_(std::move(config)), kernel_(resolve_pair_kernel(cfg_.kernel)), p_(std::move(particles)) {
   if (!(cfg_.dt > 0)) throw std::invalid_argument("time step must be positive");
   if (!(cfg_.skin >= 0)) throw std::invalid_argument("neighbour skin must be non-negative");
   cfg_.threads = std::max(1, cfg_.threads);
@@ -207,169 +193,11 @@ bool Simulation::needs_rebuild() const {
   return std::any_of(moved.begin(), moved.end(), [](char c) { return c != 0; });
 }
 
-template <ContactLaw Law, bool Record, bool Guard>
-void Simulation::pair_rows(std::size_t begin, std::size_t end, PairBlock& b, std::size_t split,
-                           double* __restrict far, bool update_history, double& max_ov_out) {
-  // forces and torques of particles below `split` straight into the particle arrays (rows
-  // [begin, end) and their partners up to split belong to this thread alone); of those at or
-  // above it into `far`, six per particle from split on (another thread owns them)
-  double* __restrict fx = p_.fx.data();
-  double* __restrict fy = p_.fy.data();
-  double* __restrict fz = p_.fz.data();
-  double* __restrict tx = p_.tx.data();
-  double* __restrict ty = p_.ty.data();
-  double* __restrict tz = p_.tz.data();
-  NeighborRows& nb = nlist_.rows();
-  // local copies: the force stores below cannot alias them, so they stay in registers
-  const ContactParams cp = cfg_.contact;
-  const double dt = cfg_.dt;
-  const Box& box = cfg_.box;
-  const double L[3] = {box.length(0), box.length(1), box.length(2)};
-  const PackedPosition* __restrict pos = packed_pos_.data();
-  const PackedMotion* __restrict mot = packed_motion_.data();
-  const std::int32_t* __restrict off = nb.offsets.data();
-  const std::int32_t* __restrict nj = nb.j.data();
-  std::uint8_t* __restrict live = nb.live.data();
-  const std::uint8_t* __restrict image = nb.image.data();
-  double* __restrict s0 = nb.s0.data();
-  double* __restrict s1 = nb.s1.data();
-  double* __restrict s2 = nb.s2.data();
-  double max_ov = max_ov_out;
-
-  // The rows in blocks of up to kCapacity touching pairs: (1) the separations of the listed
-  // pairs from (i, k) on, the touching ones appended to the block without a branch (the
-  // touching test is a coin flip in a packing listed with a skin; as a branch it mispredicts
-  // about half the time), the history of a pair that has just stopped touching zeroed (a
-  // rare, well-predicted branch on its live flag); (2) their velocities and masses; (3) the
-  // contact law on the whole block in one vectorised loop; (4) the forces scattered in list
-  // order, row i's own sum added when its last pair has been scattered: the additions of a
-  // pair-by-pair loop, in its order, so the result does not change.
-  constexpr int C = PairBlock::kCapacity;
-  std::size_t i = begin;
-  std::int32_t k = begin < end ? off[begin] : 0;
-  std::size_t open = begin;  // the row whose own sums are being accumulated
-  double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-  const auto close_rows_before = [&](std::size_t row) {
-    for (; open < row; ++open) {
-      fx[open] += fxi;
-      fy[open] += fyi;
-      fz[open] += fzi;
-      tx[open] += txi;
-      ty[open] += tyi;
-      tz[open] += tzi;
-      fxi = fyi = fzi = txi = tyi = tzi = 0;
-    }
-  };
-  while (i < end) {
-    int m = 0;
-    while (i < end && m < C) {
-      const PackedPosition pi = pos[i];
-      const std::int32_t ke = off[i + 1];
-      for (const std::int32_t stop = std::min(ke, k + (C - m)); k < stop; ++k) {
-        const std::int32_t j = nj[k];
-        const PackedPosition pj = pos[j];
-        double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
-        if (const unsigned im = image[k]; im != 0) [[unlikely]] {  // across a periodic face
-          dx = imaged_separation(pi.x, pj.x, L[0], im & 3u);
-          dy = imaged_separation(pi.y, pj.y, L[1], (im >> 2) & 3u);
-          dz = imaged_separation(pi.z, pj.z, L[2], im >> 4);
-        }
-        const double rsq = dx * dx + dy * dy + dz * dz;
-        const double radsum = pi.radius + pj.radius;
-        const bool touch = !(rsq >= radsum * radsum);
-        b.k[m] = k;
-        b.i[m] = static_cast<std::int32_t>(i);
-        b.j[m] = j;
-        b.dx[m] = dx;
-        b.dy[m] = dy;
-        b.dz[m] = dz;
-        b.rsq[m] = rsq;
-        b.radsum[m] = radsum;
-        m += touch;
-        if (live[k] > touch) s0[k] = s1[k] = s2[k] = 0.0;  // was live, no longer touching
-        live[k] = touch;
-      }
-      if (k == ke) ++i;  // else the block is full in the middle of row i
-    }
-    for (int u = 0; u < m; ++u) {
-      const auto ri = static_cast<std::size_t>(b.i[u]);
-      const auto rj = static_cast<std::size_t>(b.j[u]);
-      const auto kk = static_cast<std::size_t>(b.k[u]);
-      const PackedMotion& qi = mot[ri];
-      const PackedMotion& qj = mot[rj];
-      const double radi = pos[ri].radius, radj = pos[rj].radius;
-      b.radi[u] = radi;
-      b.radj[u] = radj;
-      b.vr1[u] = qi.vx - qj.vx;
-      b.vr2[u] = qi.vy - qj.vy;
-      b.vr3[u] = qi.vz - qj.vz;
-      b.ws1[u] = radi * qi.wx + radj * qj.wx;
-      b.ws2[u] = radi * qi.wy + radj * qj.wy;
-      b.ws3[u] = radi * qi.wz + radj * qj.wz;
-      const double mi = qi.mass, mj = qj.mass;
-      double meff = mi * mj / (mi + mj);
-      meff = qi.frozen != 0.0 ? mj : meff;
-      meff = qj.frozen != 0.0 ? mi : meff;
-      b.meff[u] = meff;
-      b.s0[u] = s0[kk];
-      b.s1[u] = s1[kk];
-      b.s2[u] = s2[kk];
-    }
-    contact_block<Law>(cp, b, m, update_history, dt);
-    for (int u = 0; u < m; ++u) {
-      const auto ri = static_cast<std::size_t>(b.i[u]);
-      const auto rj = static_cast<std::size_t>(b.j[u]);
-      const auto kk = static_cast<std::size_t>(b.k[u]);
-      close_rows_before(ri);
-      s0[kk] = b.s0[u];
-      s1[kk] = b.s1[u];
-      s2[kk] = b.s2[u];
-      const double radi = b.radi[u], radj = b.radj[u];
-      fxi += b.fx[u];
-      fyi += b.fy[u];
-      fzi += b.fz[u];
-      txi -= radi * b.t1[u];
-      tyi -= radi * b.t2[u];
-      tzi -= radi * b.t3[u];
-      if (rj < split) {
-        fx[rj] -= b.fx[u];
-        fy[rj] -= b.fy[u];
-        fz[rj] -= b.fz[u];
-        tx[rj] -= radj * b.t1[u];
-        ty[rj] -= radj * b.t2[u];
-        tz[rj] -= radj * b.t3[u];
-      } else {
-        double* __restrict d = far + 6 * (rj - split);
-        d[0] -= b.fx[u];
-        d[1] -= b.fy[u];
-        d[2] -= b.fz[u];
-        d[3] -= radj * b.t1[u];
-        d[4] -= radj * b.t2[u];
-        d[5] -= radj * b.t3[u];
-      }
-      // the guard: one max per contact here; the pair is found only when it trips
-      if constexpr (Guard) max_ov = std::max(max_ov, b.radsum[u] - b.r[u]);
-      if constexpr (Record) {
-        const ContactInput c = pair_input(b, u, cp.mu);
-        ContactOutput o;
-        o.r = b.r[u];
-        o.ccel = b.ccel[u];
-        o.fs1 = b.fs1[u];
-        o.fs2 = b.fs2[u];
-        o.fs3 = b.fs3[u];
-        contacts_[kk] = make_contact(b.i[u], b.j[u], -1, c, o);
-      }
-    }
-  }
-  close_rows_before(end);
-  max_ov_out = max_ov;
-}
-
 void Simulation::pack_particles(std::size_t begin, std::size_t end) {
   for (std::size_t i = begin; i < end; ++i) {
     packed_pos_[i] = {p_.x[i], p_.y[i], p_.z[i], p_.radius[i]};
-    packed_motion_[i] = {p_.vx[i], p_.vy[i], p_.vz[i], p_.wx[i], p_.wy[i], p_.wz[i],
-                         p_.mass[i], (p_.flags[i] & kFrozen) ? 1.0 : 0.0};
+    packed_motion_[i] = {p_.vx[i], p_.vy[i], p_.vz[i],   p_.wx[i],
+                         p_.wy[i], p_.wz[i], p_.mass[i], (p_.flags[i] & kFrozen) ? 1.0 : 0.0};
   }
 }
 
@@ -379,10 +207,17 @@ void Simulation::pair_forces(bool update_history) {
   const int T = cfg_.threads;
   if constexpr (Record) contacts_.assign(nlist_.rows().pairs(), Contact{-1, -1, -1});
   max_overlap_ = 0.0;
-  if (pair_blocks_.size() < static_cast<std::size_t>(T)) pair_blocks_.resize(static_cast<std::size_t>(T));
-  // the guard's overlap tracking is compiled out of the loop when it is off
-  const auto rows = cfg_.guard ? &Simulation::pair_rows<Law, Record, true>
-                               : &Simulation::pair_rows<Law, Record, false>;
+  if (pair_blocks_.size() < static_cast<std::size_t>(T))
+    pair_blocks_.resize(static_cast<std::size_t>(T));
+  // the guard's overlap tracking is compiled out of the loop when it is off; the contacts
+  // are recorded by the generic build only (a rare evaluation)
+  using Rows = void (*)(const PairRowsView&, std::size_t, std::size_t, PairBlock&, std::size_t,
+                        double*, bool, double&);
+  Rows rows = cfg_.guard ? &kernel_generic::pair_rows<Law, Record, true>
+                         : &kernel_generic::pair_rows<Law, Record, false>;
+  if constexpr (!Record)
+    if (kernel_ == PairKernel::avx512)
+      rows = cfg_.guard ? &avx512::pair_rows<Law, true> : &avx512::pair_rows<Law, false>;
   // zeroes [lo, hi) of the forces and torques
   const auto clear = [this](std::size_t lo, std::size_t hi) {
     for (auto* f : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz})
@@ -391,10 +226,30 @@ void Simulation::pair_forces(bool update_history) {
   };
   packed_pos_.resize(n);  // allocates only when the particles grow
   packed_motion_.resize(n);
+  NeighborRows& nb = nlist_.rows();
+  const PairRowsView view{p_.fx.data(),
+                          p_.fy.data(),
+                          p_.fz.data(),
+                          p_.tx.data(),
+                          p_.ty.data(),
+                          p_.tz.data(),
+                          cfg_.contact,
+                          cfg_.dt,
+                          {cfg_.box.length(0), cfg_.box.length(1), cfg_.box.length(2)},
+                          packed_pos_.data(),
+                          packed_motion_.data(),
+                          nb.offsets.data(),
+                          nb.j.data(),
+                          nb.live.data(),
+                          nb.image.data(),
+                          nb.s0.data(),
+                          nb.s1.data(),
+                          nb.s2.data(),
+                          contacts_.data()};
   if (T == 1) {
     clear(0, n);
     pack_particles(0, n);
-    (this->*rows)(0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
+    rows(view, 0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
@@ -416,8 +271,8 @@ void Simulation::pair_forces(bool update_history) {
       clear(static_cast<std::size_t>(part[t]), split);  // only this thread writes these
       pack_particles(static_cast<std::size_t>(part[t]), split);
 #pragma omp barrier  // every thread reads partners packed by others
-      (this->*rows)(static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
-                    update_history, tmax[t]);
+      rows(view, static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
+           update_history, tmax[t]);
 #pragma omp barrier
       // each thread adds the earlier threads' contributions to its own particles, in thread
       // order: deterministic for a fixed thread count
@@ -628,8 +483,7 @@ namespace {
 void kick_linear(double* __restrict vx, double* __restrict vy, double* __restrict vz,
                  const double* __restrict fx, const double* __restrict fy,
                  const double* __restrict fz, const double* __restrict m,
-                 const std::uint32_t* __restrict flags, std::size_t b, std::size_t e,
-                 double dtf) {
+                 const std::uint32_t* __restrict flags, std::size_t b, std::size_t e, double dtf) {
   for (std::size_t i = b; i < e; ++i) {
     const bool frozen = flags[i] & kFrozen;
     const double ax = vx[i], ay = vy[i], az = vz[i], gx = fx[i], gy = fy[i], gz = fz[i];
@@ -643,8 +497,8 @@ void kick_linear(double* __restrict vx, double* __restrict vy, double* __restric
 void kick_angular(double* __restrict wx, double* __restrict wy, double* __restrict wz,
                   const double* __restrict tx, const double* __restrict ty,
                   const double* __restrict tz, const double* __restrict m,
-                  const double* __restrict r, const std::uint32_t* __restrict flags,
-                  std::size_t b, std::size_t e, double dtfrotate) {
+                  const double* __restrict r, const std::uint32_t* __restrict flags, std::size_t b,
+                  std::size_t e, double dtfrotate) {
   for (std::size_t i = b; i < e; ++i) {
     const bool frozen = flags[i] & kFrozen;
     const double ax = wx[i], ay = wy[i], az = wz[i], gx = tx[i], gy = ty[i], gz = tz[i];
@@ -656,8 +510,8 @@ void kick_angular(double* __restrict wx, double* __restrict wy, double* __restri
 }
 // x += dt v, frozen grains too (with their prescribed velocity)
 void drift(double* __restrict x, double* __restrict y, double* __restrict z,
-           const double* __restrict vx, const double* __restrict vy,
-           const double* __restrict vz, std::size_t b, std::size_t e, double dtv) {
+           const double* __restrict vx, const double* __restrict vy, const double* __restrict vz,
+           std::size_t b, std::size_t e, double dtv) {
   for (std::size_t i = b; i < e; ++i) {
     x[i] += dtv * vx[i];
     y[i] += dtv * vy[i];
@@ -677,8 +531,8 @@ void Simulation::initial_integrate() {
   const double dtv = cfg_.dt;
   parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
     kick(p_, b, e, dtf);
-    drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b,
-          e, dtv);
+    drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b, e,
+          dtv);
   });
   for (auto& w : cfg_.walls) w.advance(cfg_.dt);
 }

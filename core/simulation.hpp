@@ -13,8 +13,10 @@
 #include "core/box.hpp"
 #include "core/cell_grid.hpp"
 #include "core/contact_model.hpp"
+#include "core/contact_record.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/pair_block.hpp"
+#include "core/pair_kernel.hpp"
 #include "core/particles.hpp"
 #include "core/timers.hpp"
 #include "core/walls.hpp"
@@ -33,23 +35,16 @@ struct SimulationConfig {
   // Off only to measure what the overlap guard costs (bench/dem_bench --guard); the check
   // for non-finite positions at every neighbour build stays on (the cell grid needs it).
   bool guard = true;
+  // Which build of the pair force loop runs (core/pair_kernel.hpp): automatic picks the
+  // avx512 one where the CPU has AVX-512 (unless FORCELINE_KERNEL=generic), else the
+  // generic one. Every choice gives the same bits.
+  PairKernel kernel = PairKernel::automatic;
 };
 
 // A NaN or a runaway overlap: the message names step, particle and cause.
 class SimulationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
-};
-
-// One contact of the network at the last force evaluation that recorded it. For a wall
-// contact j_index is -1 and wall the wall's index; the normal n points from j (or the wall's
-// contact point) to i; forces act on i.
-struct Contact {
-  std::int32_t i = 0, j = -1, wall = -1;
-  double nx = 0, ny = 0, nz = 0;
-  double fnx = 0, fny = 0, fnz = 0;  // normal force on i
-  double ftx = 0, fty = 0, ftz = 0;  // tangential force on i
-  double overlap = 0;
 };
 
 // Everything beyond the particle arrays that a run needs to continue bitwise identically:
@@ -80,6 +75,8 @@ class Simulation {
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
   const SimulationConfig& config() const { return cfg_; }
+  // The pair loop this simulation runs (config().kernel resolved: never automatic).
+  PairKernel pair_kernel() const { return kernel_; }
   std::vector<Wall>& walls() { return cfg_.walls; }
   std::int64_t step_count() const { return step_; }
   double time() const { return time_; }
@@ -138,9 +135,6 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
   void pack_particles(std::size_t begin, std::size_t end);
-  template <ContactLaw Law, bool Record, bool Guard>
-  void pair_rows(std::size_t begin, std::size_t end, PairBlock& block, std::size_t split,
-                 double* __restrict far, bool update_history, double& max_ov);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
@@ -149,6 +143,7 @@ class Simulation {
   void check_guard() const;
 
   SimulationConfig cfg_;
+  PairKernel kernel_ = PairKernel::generic;
   Particles p_;
   CellGrid grid_;
   NeighborList nlist_;

@@ -20,6 +20,13 @@ forceline_test_suite(test_closure closure forceline::closure)
 # the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 # and counts the HDF5 objects left open after each damaged input (libhdf5 directly)
 forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure hdf5::hdf5)
+# the AVX-512 pair loop shares no linker symbol with the generic code
+if(FORCELINE_HAS_AVX512_KERNEL)
+  add_test(NAME pair_kernel_isolation
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM}
+                   "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:forceline_core>,:>"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_kernel_isolation.cmake)
+endif()
 # the ensemble tests run the forceline binary (kill/resume, corrupt files)
 if(TARGET test_ensemble)
   add_dependencies(test_ensemble forceline)

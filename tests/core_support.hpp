@@ -1,7 +1,12 @@
 #pragma once
 // Small builders shared by the core tests.
+#include <doctest/doctest.h>
+
 #include <cstdint>
+#include <cstring>
 #include <random>
+#include <string>
+#include <type_traits>
 
 #include "core/simulation.hpp"
 
@@ -50,6 +55,24 @@ inline core::Particles lattice_cluster(int nx, int ny, int nz, double a, double 
         p.vz[q] = vel(rng);
       }
   return p;
+}
+
+// Every particle array of a and b has the same bytes (a MESSAGE names each that differs).
+inline bool bitwise_equal(const core::Particles& a, const core::Particles& b) {
+  bool same = a.size() == b.size();
+  if (!same) return false;
+  const_cast<core::Particles&>(a).for_each_field([&](const char* name, auto& va, bool) {
+    b.for_each_field([&](const char* nb, const auto& vb, bool) {
+      if (std::strcmp(name, nb) != 0) return;
+      if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>) {
+        if (std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
+          MESSAGE("field " << std::string(name) << " differs");
+          same = false;
+        }
+      }
+    });
+  });
+  return same;
 }
 
 }  // namespace forceline::test

@@ -108,23 +108,6 @@ core::Particles deposit_run(int threads) {
   return sim.particles();
 }
 
-bool bitwise_equal(const core::Particles& a, const core::Particles& b) {
-  bool same = a.size() == b.size();
-  if (!same) return false;
-  const_cast<core::Particles&>(a).for_each_field([&](const char* name, auto& va, bool) {
-    b.for_each_field([&](const char* nb, const auto& vb, bool) {
-      if (std::strcmp(name, nb) != 0) return;
-      if constexpr (std::is_same_v<std::decay_t<decltype(va)>, std::decay_t<decltype(vb)>>) {
-        if (std::memcmp(va.data(), vb.data(), va.size() * sizeof(va[0])) != 0) {
-          MESSAGE("field " << std::string(name) << " differs");
-          same = false;
-        }
-      }
-    });
-  });
-  return same;
-}
-
 }  // namespace
 
 TEST_CASE("same input and thread count give bitwise the same state (1, 2 and 3 threads)") {
@@ -133,7 +116,7 @@ TEST_CASE("same input and thread count give bitwise the same state (1, 2 and 3 t
   for (int threads : {1, 2, 3}) {
     const core::Particles a = deposit_run(threads);
     const core::Particles b = deposit_run(threads);
-    CHECK_MESSAGE(bitwise_equal(a, b), "threads = " << threads);
+    CHECK_MESSAGE(test::bitwise_equal(a, b), "threads = " << threads);
   }
   // 1 and 2 threads sum forces in a different order: equal to round-off, not bitwise
   const core::Particles a = deposit_run(1);
