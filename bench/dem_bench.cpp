@@ -451,7 +451,7 @@ struct FlResult {
 };
 
 FlResult run_forceline(const State& s, std::int64_t steps, int threads,
-                       fc::PairKernel kernel = fc::PairKernel::automatic) {
+                       fc::KernelIsa kernel = fc::KernelIsa::automatic) {
   fc::SimulationConfig cfg = s.cfg;
   cfg.threads = threads;
   cfg.kernel = kernel;
@@ -534,8 +534,8 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
   std::vector<double> fl_all, lmp_all, generic_all;
   // where the run-time choice is not the generic loop, that one is timed too, in the same
   // repeats (the default build's two loops, docs/PERFORMANCE.md)
-  const fc::PairKernel kernel = fc::resolve_pair_kernel(s.cfg.kernel);
-  const bool also_generic = kernel != fc::PairKernel::generic;
+  const fc::KernelIsa kernel = fc::resolve_kernel_isa(s.cfg.kernel);
+  const bool also_generic = kernel != fc::KernelIsa::generic;
   double generic_best = std::numeric_limits<double>::infinity();
   std::string dir = o.work + "/" + label;
   std::replace(dir.begin() + static_cast<std::ptrdiff_t>(o.work.size()) + 1, dir.end(), ' ', '_');
@@ -544,7 +544,7 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
     fl_all.push_back(ns_per(f.seconds, s.p.size(), steps));
     if (f.seconds < best.seconds) best = f;
     if (also_generic) {
-      const FlResult g = run_forceline(s, steps, threads, fc::PairKernel::generic);
+      const FlResult g = run_forceline(s, steps, threads, fc::KernelIsa::generic);
       generic_all.push_back(ns_per(g.seconds, s.p.size(), steps));
       generic_best = std::min(generic_best, g.seconds);
     }
@@ -582,7 +582,7 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
          {"threads", threads},
          {"forceline",
           {{"ns_per_particle_step", row.fl_ns},
-           {"pair_kernel", fc::pair_kernel_name(kernel)},
+           {"kernels", fc::kernel_isa_name(kernel)},
            {"all_ns", fl_all},
            {"listed_pairs_per_particle", best.pairs_per_particle},
            {"contacts_per_particle", best.contacts_per_particle},
@@ -746,7 +746,7 @@ int main(int argc, char** argv) {
   out["load_before"] = load;
   out["git"] = shell_out("git -C '" FORCELINE_SOURCE_DIR "' rev-parse --short HEAD 2>/dev/null");
   out["quick"] = o.quick;
-  out["pair_kernel"] = fc::pair_kernel_name(fc::resolve_pair_kernel(fc::PairKernel::automatic));
+  out["kernels"] = fc::kernel_isa_name(fc::resolve_kernel_isa(fc::KernelIsa::automatic));
   out["settings"] = {{"contact", "hooke/history kn 2e5 kt 2/7 kn gamma_n 50 gamma_t 0 mu 0.5"},
                      {"wall", "wall/gran hooke/history, same parameters, mu 0.5"},
                      {"dt", 1e-4},

@@ -166,9 +166,9 @@ int main(int argc, char** argv) {
   }
 
   // 3. phases of a full step, at 1 and 2 threads, with each pair loop this CPU runs
-  std::vector<fc::PairKernel> kernels{fc::PairKernel::generic};
-  if (fc::avx512_kernel_available()) kernels.insert(kernels.begin(), fc::PairKernel::avx512);
-  for (const fc::PairKernel kernel : kernels)
+  std::vector<fc::KernelIsa> kernels{fc::KernelIsa::generic};
+  if (fc::avx512_kernels_available()) kernels.insert(kernels.begin(), fc::KernelIsa::avx512);
+  for (const fc::KernelIsa kernel : kernels)
     for (int threads : {1, 2}) {
       fc::SimulationConfig c = cfg;
       c.threads = threads;
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
           best_total = sim.timers().total(), best = sim.timers();
       }
       std::printf("step phases, %d thread(s), %s pair loop, ns/particle-step:", threads,
-                  fc::pair_kernel_name(kernel));
+                  fc::kernel_isa_name(kernel));
       for (int ph = 0; ph < static_cast<int>(fc::Phase::count); ++ph) {
         const auto e = static_cast<fc::Phase>(ph);
         std::printf("  %s %.1f", fc::PhaseTimers::name(e),

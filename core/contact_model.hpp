@@ -49,7 +49,7 @@ struct ContactOutput {
 // force term (LAMMPS' convention; sqrt(delta)/2 for two unit spheres).
 // The kernel with the history switches fixed at compile time (a loop over a block of pairs
 // then has no branch: Simulation::pair_rows); Rescale is p.rescale_history.
-// always_inline: core/pair_rows_avx512.cpp must hold no out-of-line copy of it.
+// always_inline: core/kernels_avx512.cpp must hold no out-of-line copy of it.
 template <ContactLaw Law, bool Update, bool Rescale>
 [[gnu::always_inline]] inline ContactOutput contact_force_fixed(const ContactParams& p,
                                                                 const ContactInput& c,

@@ -113,7 +113,7 @@ inline std::uint8_t image_code(const Box& b, double xi, double yi, double zi, do
 }
 
 // xi - xj with j's image `code` (0, 1, 2 of one axis): the bits of separation().
-// (always_inline: core/pair_rows_avx512.cpp must hold no out-of-line copy of it.)
+// (always_inline: core/kernels_avx512.cpp must hold no out-of-line copy of it.)
 [[gnu::always_inline]] inline double imaged_separation(double xi, double xj, double L,
                                                        unsigned code) {
   if (code == 1) return xi - (xj + L);

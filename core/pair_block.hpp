@@ -41,7 +41,7 @@ struct PairBlock {
   alignas(64) double fs1[kCapacity], fs2[kCapacity], fs3[kCapacity];
 };
 
-// The functions below are always_inline: core/pair_rows_avx512.cpp builds the force loop
+// The functions below are always_inline: core/kernels_avx512.cpp builds the force loop
 // for AVX-512 and must hold no out-of-line copy of a function the generic code shares
 // (tests/check_kernel_isolation.cmake).
 

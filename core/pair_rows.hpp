@@ -2,15 +2,15 @@
 // The force loop over the rows of the half neighbour list (docs/PERFORMANCE.md: "What was
 // optimised"): a header, so that the same source is compiled twice, once with the default
 // flags (namespace kernel_generic, simulation.cpp) and once for avx512 without FMA
-// (namespace kernel_avx512, pair_rows_avx512.cpp); core/pair_kernel.hpp chooses at run time.
+// (namespace kernel_avx512, kernels_avx512.cpp); core/kernel_isa.hpp chooses at run time.
 // Both give the same bits: every operation is an IEEE one on the same operands in the same
 // order, only more lanes of it at once (no FMA, no reassociation).
 #include <cstddef>
 #include <cstdint>
 
 #include "core/contact_record.hpp"
+#include "core/kernel_isa.hpp"
 #include "core/neighbor_list.hpp"  // imaged_separation
-#include "core/pair_kernel.hpp"
 
 #ifndef FORCELINE_KERNEL_NS
 #define FORCELINE_KERNEL_NS kernel_generic

@@ -1,5 +1,6 @@
 #include "core/simulation.hpp"
 
+#include "core/integrate.hpp"
 #include "core/pair_rows.hpp"
 
 #include <omp.h>
@@ -30,7 +31,11 @@ void parallel_chunks(int threads, std::size_t n, F&& f) {
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, Particles particles)
-    : cfg_(std::move(config)), kernel_(resolve_pair_kernel(cfg_.kernel)), p_(std::move(particles)) {
+    : cfg_(std::move(config)),
+      kernel_(resolve_kernel_isa(cfg_.kernel)),
+      loops_(kernel_ == KernelIsa::avx512 ? avx512::integrator_loops()
+                                          : kernel_generic::integrator_loops()),
+      p_(std::move(particles)) {
   if (!(cfg_.dt > 0)) throw std::invalid_argument("time step must be positive");
   if (!(cfg_.skin >= 0)) throw std::invalid_argument("neighbour skin must be non-negative");
   cfg_.threads = std::max(1, cfg_.threads);
@@ -216,7 +221,7 @@ void Simulation::pair_forces(bool update_history) {
   Rows rows = cfg_.guard ? &kernel_generic::pair_rows<Law, Record, true>
                          : &kernel_generic::pair_rows<Law, Record, false>;
   if constexpr (!Record)
-    if (kernel_ == PairKernel::avx512)
+    if (kernel_ == KernelIsa::avx512)
       rows = cfg_.guard ? &avx512::pair_rows<Law, true> : &avx512::pair_rows<Law, false>;
   // zeroes [lo, hi) of the forces and torques
   const auto clear = [this](std::size_t lo, std::size_t hi) {
@@ -475,64 +480,22 @@ void Simulation::check_guard() const {
 }
 
 namespace {
-// The loops of fix nve/sphere over [b, e), as functions of restrict parameters (GCC honours
-// restrict on parameters, not on local pointers), every operand loaded unconditionally and
-// the frozen grains' exception (prescribed motion: v and omega kept) a select, so that GCC
-// vectorises them; the values are those of the branching loop they replace.
-// v += dt/2 F / m
-void kick_linear(double* __restrict vx, double* __restrict vy, double* __restrict vz,
-                 const double* __restrict fx, const double* __restrict fy,
-                 const double* __restrict fz, const double* __restrict m,
-                 const std::uint32_t* __restrict flags, std::size_t b, std::size_t e, double dtf) {
-  for (std::size_t i = b; i < e; ++i) {
-    const bool frozen = flags[i] & kFrozen;
-    const double ax = vx[i], ay = vy[i], az = vz[i], gx = fx[i], gy = fy[i], gz = fz[i];
-    const double dtfm = dtf / m[i];
-    vx[i] = frozen ? ax : ax + dtfm * gx;
-    vy[i] = frozen ? ay : ay + dtfm * gy;
-    vz[i] = frozen ? az : az + dtfm * gz;
-  }
-}
-// omega += dt/2 T / (0.4 m R^2)
-void kick_angular(double* __restrict wx, double* __restrict wy, double* __restrict wz,
-                  const double* __restrict tx, const double* __restrict ty,
-                  const double* __restrict tz, const double* __restrict m,
-                  const double* __restrict r, const std::uint32_t* __restrict flags, std::size_t b,
-                  std::size_t e, double dtfrotate) {
-  for (std::size_t i = b; i < e; ++i) {
-    const bool frozen = flags[i] & kFrozen;
-    const double ax = wx[i], ay = wy[i], az = wz[i], gx = tx[i], gy = ty[i], gz = tz[i];
-    const double dtirotate = dtfrotate / (r[i] * r[i] * m[i]);
-    wx[i] = frozen ? ax : ax + dtirotate * gx;
-    wy[i] = frozen ? ay : ay + dtirotate * gy;
-    wz[i] = frozen ? az : az + dtirotate * gz;
-  }
-}
-// x += dt v, frozen grains too (with their prescribed velocity)
-void drift(double* __restrict x, double* __restrict y, double* __restrict z,
-           const double* __restrict vx, const double* __restrict vy, const double* __restrict vz,
-           std::size_t b, std::size_t e, double dtv) {
-  for (std::size_t i = b; i < e; ++i) {
-    x[i] += dtv * vx[i];
-    y[i] += dtv * vy[i];
-    z[i] += dtv * vz[i];
-  }
-}
-void kick(Particles& p, std::size_t b, std::size_t e, double dtf) {
-  kick_linear(p.vx.data(), p.vy.data(), p.vz.data(), p.fx.data(), p.fy.data(), p.fz.data(),
-              p.mass.data(), p.flags.data(), b, e, dtf);
-  kick_angular(p.wx.data(), p.wy.data(), p.wz.data(), p.tx.data(), p.ty.data(), p.tz.data(),
-               p.mass.data(), p.radius.data(), p.flags.data(), b, e, dtf / kInertia);
+void kick(const IntegratorLoops& f, Particles& p, std::size_t b, std::size_t e, double dtf) {
+  f.kick_linear(p.vx.data(), p.vy.data(), p.vz.data(), p.fx.data(), p.fy.data(), p.fz.data(),
+                p.mass.data(), p.flags.data(), b, e, dtf);
+  f.kick_angular(p.wx.data(), p.wy.data(), p.wz.data(), p.tx.data(), p.ty.data(), p.tz.data(),
+                 p.mass.data(), p.radius.data(), p.flags.data(), b, e, dtf / kInertia);
 }
 }  // namespace
 
 void Simulation::initial_integrate() {
   const double dtf = 0.5 * cfg_.dt;
   const double dtv = cfg_.dt;
+  const IntegratorLoops& f = loops_;
   parallel_chunks(cfg_.threads, p_.size(), [&](int, std::size_t b, std::size_t e) {
-    kick(p_, b, e, dtf);
-    drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b, e,
-          dtv);
+    kick(f, p_, b, e, dtf);
+    f.drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b, e,
+            dtv);
   });
   for (auto& w : cfg_.walls) w.advance(cfg_.dt);
 }
@@ -540,7 +503,7 @@ void Simulation::initial_integrate() {
 void Simulation::final_integrate() {
   const double dtf = 0.5 * cfg_.dt;
   parallel_chunks(cfg_.threads, p_.size(),
-                  [&](int, std::size_t b, std::size_t e) { kick(p_, b, e, dtf); });
+                  [&](int, std::size_t b, std::size_t e) { kick(loops_, p_, b, e, dtf); });
 }
 
 void Simulation::setup() {

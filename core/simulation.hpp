@@ -14,9 +14,9 @@
 #include "core/cell_grid.hpp"
 #include "core/contact_model.hpp"
 #include "core/contact_record.hpp"
+#include "core/kernel_isa.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/pair_block.hpp"
-#include "core/pair_kernel.hpp"
 #include "core/particles.hpp"
 #include "core/timers.hpp"
 #include "core/walls.hpp"
@@ -35,10 +35,10 @@ struct SimulationConfig {
   // Off only to measure what the overlap guard costs (bench/dem_bench --guard); the check
   // for non-finite positions at every neighbour build stays on (the cell grid needs it).
   bool guard = true;
-  // Which build of the pair force loop runs (core/pair_kernel.hpp): automatic picks the
+  // Which build of the pair force loop runs (core/kernel_isa.hpp): automatic picks the
   // avx512 one where the CPU has AVX-512 (unless FORCELINE_KERNEL=generic), else the
   // generic one. Every choice gives the same bits.
-  PairKernel kernel = PairKernel::automatic;
+  KernelIsa kernel = KernelIsa::automatic;
 };
 
 // A NaN or a runaway overlap: the message names step, particle and cause.
@@ -76,7 +76,7 @@ class Simulation {
   const Particles& particles() const { return p_; }
   const SimulationConfig& config() const { return cfg_; }
   // The pair loop this simulation runs (config().kernel resolved: never automatic).
-  PairKernel pair_kernel() const { return kernel_; }
+  KernelIsa kernel_isa() const { return kernel_; }
   std::vector<Wall>& walls() { return cfg_.walls; }
   std::int64_t step_count() const { return step_; }
   double time() const { return time_; }
@@ -143,7 +143,8 @@ class Simulation {
   void check_guard() const;
 
   SimulationConfig cfg_;
-  PairKernel kernel_ = PairKernel::generic;
+  KernelIsa kernel_ = KernelIsa::generic;
+  IntegratorLoops loops_;  // the integrator's loops of that build
   Particles p_;
   CellGrid grid_;
   NeighborList nlist_;

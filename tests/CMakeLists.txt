@@ -22,7 +22,7 @@ forceline_test_suite(test_closure closure forceline::closure)
 forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure hdf5::hdf5)
 # the AVX-512 pair loop shares no linker symbol with the generic code
 if(FORCELINE_HAS_AVX512_KERNEL)
-  add_test(NAME pair_kernel_isolation
+  add_test(NAME kernel_isa_isolation
            COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM}
                    "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:forceline_core>,:>"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_kernel_isolation.cmake)

@@ -1,4 +1,4 @@
-# The AVX-512 build of the pair loop (core/pair_rows_avx512.cpp) must define no global or
+# The AVX-512 build of the pair loop (core/kernels_avx512.cpp) must define no global or
 # weak symbol outside its own namespaces: an AVX-512 copy of an inline function shared with
 # the generic code (contact_force_fixed, std::min...) would be merged with the generic one
 # at link time and could then run on a CPU without AVX-512.
@@ -6,12 +6,12 @@
 string(REPLACE ":" ";" objects "${OBJECTS}")
 set(object "")
 foreach(o IN LISTS objects)
-  if(o MATCHES "pair_rows_avx512\\.cpp\\.o(bj)?$")
+  if(o MATCHES "kernels_avx512\\.cpp\\.o(bj)?$")
     set(object "${o}")
   endif()
 endforeach()
 if(object STREQUAL "")
-  message(FATAL_ERROR "no pair_rows_avx512 object among ${OBJECTS}")
+  message(FATAL_ERROR "no kernels_avx512 object among ${OBJECTS}")
 endif()
 execute_process(COMMAND "${NM}" -C --defined-only "${object}" OUTPUT_VARIABLE out
                 RESULT_VARIABLE rc)

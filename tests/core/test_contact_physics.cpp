@@ -243,7 +243,7 @@ TEST_CASE("a grain spinning about the line of two opposite contacts keeps its sp
   core::SimulationConfig cfg = test::silbert_config();
   cfg.gravity = {0, 0, -1};
   core::Particles p;
-  p.add(1, 0, 0, 0, 0.5, 1.0, 2, core::kFrozen);  // below
+  p.add(1, 0, 0, 0, 0.5, 1.0, 2, core::kFrozen);         // below
   p.add(2, 0, 0, 2 - 2e-5, 0.5, 1.0, 2, core::kFrozen);  // above, pressing slightly
   p.add(3, 0, 0, 1 - 1e-5, 0.5, 1.0);
   p.wz[2] = 0.1;

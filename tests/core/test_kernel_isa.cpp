@@ -1,6 +1,6 @@
-// The pair force loop's two builds (core/pair_kernel.hpp): the AVX-512 one chosen at run
-// time must give the bits of the generic one, in every instantiation the engine runs, and a
-// request that cannot be met must be refused by name.
+// The two builds of the pair force and integrator loops (core/kernel_isa.hpp): the AVX-512 one
+// chosen at run time must give the bits of the generic one, in every instantiation the engine runs,
+// and a request that cannot be met must be refused by name.
 #include <doctest/doctest.h>
 
 #include <cstdlib>
@@ -30,7 +30,7 @@ struct Run {
 // Grains rained onto a bumpy base in a box periodic in x and y, with a flat floor under the
 // base: frozen partners (m_eff = m_i), periodic images, walls, polydispersity, friction at
 // its Coulomb cap while the bed forms, and history carried through neighbour rebuilds.
-Run rain(core::PairKernel kernel, core::ContactLaw law, bool rescale, int threads, bool guard) {
+Run rain(core::KernelIsa kernel, core::ContactLaw law, bool rescale, int threads, bool guard) {
   core::SimulationConfig cfg = test::silbert_config(law);
   cfg.gravity = {0, 0, -5};  // with gamma_n 500 (restitution ~0.25): a bed by t ~ 2
   cfg.threads = threads;
@@ -58,8 +58,10 @@ bool same_bytes(const std::vector<double>& a, const std::vector<double>& b) {
 
 }  // namespace
 
-TEST_CASE("the AVX-512 pair loop gives the generic loop's bits (Hooke, Hertz, 1 and 2 threads)") {
-  if (!core::avx512_kernel_available()) {
+TEST_CASE(
+    "the AVX-512 pair and integrator loops give the generic loops' bits (Hooke, Hertz, 1 and 2 "
+    "threads)") {
+  if (!core::avx512_kernels_available()) {
     if (avx512_required()) FAIL("no AVX-512 pair kernel here but FORCELINE_REQUIRE_AVX512=1");
     MESSAGE("skipped: this build or CPU has no AVX-512 pair kernel");
     return;
@@ -76,8 +78,8 @@ TEST_CASE("the AVX-512 pair loop gives the generic loop's bits (Hooke, Hertz, 1 
                        Case{core::ContactLaw::hertz, true, 1, false}}) {
     INFO("law " << (c.law == core::ContactLaw::hertz ? "hertz" : "hooke") << ", rescale "
                 << c.rescale << ", threads " << c.threads << ", guard " << c.guard);
-    const Run g = rain(core::PairKernel::generic, c.law, c.rescale, c.threads, c.guard);
-    const Run v = rain(core::PairKernel::avx512, c.law, c.rescale, c.threads, c.guard);
+    const Run g = rain(core::KernelIsa::generic, c.law, c.rescale, c.threads, c.guard);
+    const Run v = rain(core::KernelIsa::avx512, c.law, c.rescale, c.threads, c.guard);
     // the run did what it is meant to test: a bed (~500 contacts among 379 grains at the
     // end, measured), not a gas of binary collisions
     REQUIRE(g.contacts.size() > g.particles.size());
@@ -93,20 +95,20 @@ TEST_CASE("the AVX-512 pair loop gives the generic loop's bits (Hooke, Hertz, 1 
 TEST_CASE(
     "a pair kernel that cannot run here, or an unknown FORCELINE_KERNEL, is refused by name") {
   ::unsetenv("FORCELINE_KERNEL");
-  CHECK(core::resolve_pair_kernel(core::PairKernel::generic) == core::PairKernel::generic);
-  const core::PairKernel automatic = core::resolve_pair_kernel(core::PairKernel::automatic);
+  CHECK(core::resolve_kernel_isa(core::KernelIsa::generic) == core::KernelIsa::generic);
+  const core::KernelIsa automatic = core::resolve_kernel_isa(core::KernelIsa::automatic);
   CHECK(automatic ==
-        (core::avx512_kernel_available() ? core::PairKernel::avx512 : core::PairKernel::generic));
-  if (!core::avx512_kernel_available())
-    CHECK_THROWS_WITH_AS(core::resolve_pair_kernel(core::PairKernel::avx512),
+        (core::avx512_kernels_available() ? core::KernelIsa::avx512 : core::KernelIsa::generic));
+  if (!core::avx512_kernels_available())
+    CHECK_THROWS_WITH_AS(core::resolve_kernel_isa(core::KernelIsa::avx512),
                          doctest::Contains("avx512 pair kernel"), std::invalid_argument);
   ::setenv("FORCELINE_KERNEL", "generic", 1);
-  CHECK(core::resolve_pair_kernel(core::PairKernel::automatic) == core::PairKernel::generic);
+  CHECK(core::resolve_kernel_isa(core::KernelIsa::automatic) == core::KernelIsa::generic);
   ::setenv("FORCELINE_KERNEL", "sse9", 1);
-  CHECK_THROWS_WITH_AS(core::resolve_pair_kernel(core::PairKernel::automatic),
+  CHECK_THROWS_WITH_AS(core::resolve_kernel_isa(core::KernelIsa::automatic),
                        "FORCELINE_KERNEL=sse9: expected generic, avx512 or auto",
                        std::invalid_argument);
   // an explicit request in the configuration is not overridden by the environment
-  CHECK(core::resolve_pair_kernel(core::PairKernel::generic) == core::PairKernel::generic);
+  CHECK(core::resolve_kernel_isa(core::KernelIsa::generic) == core::KernelIsa::generic);
   ::unsetenv("FORCELINE_KERNEL");
 }

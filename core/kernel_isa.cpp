@@ -1,4 +1,4 @@
-#include "core/pair_kernel.hpp"
+#include "core/kernel_isa.hpp"
 
 #include <cstdlib>
 #include <stdexcept>
@@ -6,9 +6,9 @@
 
 namespace forceline::core {
 
-bool avx512_kernel_available() {
+bool avx512_kernels_available() {
 #if defined(FORCELINE_AVX512_KERNEL)
-  // the -m flags core/CMakeLists.txt gives pair_rows_avx512.cpp, feature by feature
+  // the -m flags core/CMakeLists.txt gives kernels_avx512.cpp, feature by feature
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") &&
          __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
@@ -20,22 +20,22 @@ bool avx512_kernel_available() {
 #endif
 }
 
-PairKernel resolve_pair_kernel(PairKernel requested) {
-  if (requested == PairKernel::automatic) {
+KernelIsa resolve_kernel_isa(KernelIsa requested) {
+  if (requested == KernelIsa::automatic) {
     if (const char* env = std::getenv("FORCELINE_KERNEL"); env != nullptr) {
       const std::string_view e(env);
       if (e == "generic")
-        requested = PairKernel::generic;
+        requested = KernelIsa::generic;
       else if (e == "avx512")
-        requested = PairKernel::avx512;
+        requested = KernelIsa::avx512;
       else if (e != "auto" && !e.empty())
         throw std::invalid_argument("FORCELINE_KERNEL=" + std::string(e) +
                                     ": expected generic, avx512 or auto");
     }
   }
-  if (requested == PairKernel::automatic)
-    return avx512_kernel_available() ? PairKernel::avx512 : PairKernel::generic;
-  if (requested == PairKernel::avx512 && !avx512_kernel_available())
+  if (requested == KernelIsa::automatic)
+    return avx512_kernels_available() ? KernelIsa::avx512 : KernelIsa::generic;
+  if (requested == KernelIsa::avx512 && !avx512_kernels_available())
     throw std::invalid_argument(
 #if defined(FORCELINE_AVX512_KERNEL)
         "the avx512 pair kernel needs a CPU with AVX-512 (F, BW, CD, DQ, VL); this one "
@@ -48,13 +48,13 @@ PairKernel resolve_pair_kernel(PairKernel requested) {
   return requested;
 }
 
-const char* pair_kernel_name(PairKernel k) {
+const char* kernel_isa_name(KernelIsa k) {
   switch (k) {
-    case PairKernel::automatic:
+    case KernelIsa::automatic:
       return "automatic";
-    case PairKernel::generic:
+    case KernelIsa::generic:
       return "generic";
-    case PairKernel::avx512:
+    case KernelIsa::avx512:
       return "avx512";
   }
   return "?";
