@@ -18,7 +18,7 @@ option(FORCELINE_NATIVE "Compile with -march=native (opt-in: binaries then run o
 option(FORCELINE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(FORCELINE_BUILD_TESTS "Build the doctest suite" ON)
 option(FORCELINE_BUILD_BENCH "Build the benchmarks" ON)
-option(FORCELINE_AVX512_KERNEL "Also build the pair force loop for AVX-512, chosen at run time where the CPU has it (x86-64, not with FORCELINE_NATIVE)" ON)
+option(FORCELINE_AVX512_KERNEL "Also build the pair force and integrator loops for AVX-512, chosen at run time where the CPU has it (x86-64, not with FORCELINE_NATIVE)" ON)
 option(FORCELINE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)

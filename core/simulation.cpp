@@ -14,6 +14,15 @@ namespace forceline::core {
 namespace {
 constexpr double kInertia = 0.4;  // solid sphere, I = 2/5 m r^2 (fix nve/sphere)
 
+// The integrator's loops of the build the simulation runs.
+IntegratorLoops integrator_loops_for(KernelIsa k) {
+#if defined(FORCELINE_AVX512_KERNEL)
+  if (k == KernelIsa::avx512) return avx512::integrator_loops();
+#endif
+  (void)k;
+  return kernel_generic::integrator_loops();
+}
+
 template <class F>
 void parallel_chunks(int threads, std::size_t n, F&& f) {
   if (threads <= 1) {
@@ -33,8 +42,7 @@ void parallel_chunks(int threads, std::size_t n, F&& f) {
 Simulation::Simulation(SimulationConfig config, Particles particles)
     : cfg_(std::move(config)),
       kernel_(resolve_kernel_isa(cfg_.kernel)),
-      loops_(kernel_ == KernelIsa::avx512 ? avx512::integrator_loops()
-                                          : kernel_generic::integrator_loops()),
+      loops_(integrator_loops_for(kernel_)),
       p_(std::move(particles)) {
   if (!(cfg_.dt > 0)) throw std::invalid_argument("time step must be positive");
   if (!(cfg_.skin >= 0)) throw std::invalid_argument("neighbour skin must be non-negative");
@@ -220,9 +228,11 @@ void Simulation::pair_forces(bool update_history) {
                         double*, bool, double&);
   Rows rows = cfg_.guard ? &kernel_generic::pair_rows<Law, Record, true>
                          : &kernel_generic::pair_rows<Law, Record, false>;
+#if defined(FORCELINE_AVX512_KERNEL)
   if constexpr (!Record)
     if (kernel_ == KernelIsa::avx512)
       rows = cfg_.guard ? &avx512::pair_rows<Law, true> : &avx512::pair_rows<Law, false>;
+#endif
   // zeroes [lo, hi) of the forces and torques
   const auto clear = [this](std::size_t lo, std::size_t hi) {
     for (auto* f : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz})

@@ -62,8 +62,8 @@ TEST_CASE(
     "the AVX-512 pair and integrator loops give the generic loops' bits (Hooke, Hertz, 1 and 2 "
     "threads)") {
   if (!core::avx512_kernels_available()) {
-    if (avx512_required()) FAIL("no AVX-512 pair kernel here but FORCELINE_REQUIRE_AVX512=1");
-    MESSAGE("skipped: this build or CPU has no AVX-512 pair kernel");
+    if (avx512_required()) FAIL("no AVX-512 loops here but FORCELINE_REQUIRE_AVX512=1");
+    MESSAGE("SKIPPED: this build or CPU has no AVX-512 loops (core/kernel_isa.hpp)");
     return;
   }
   struct Case {
