@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kernel_isa.hpp"
 #include "verbs.hpp"
 
 namespace {
@@ -54,6 +55,17 @@ int main(int argc, char** argv) {
   }
   if (std::string(argv[1]) == "--version") {
     std::printf("forceline %s (%s)\n", FORCELINE_VERSION, FORCELINE_GIT_REV);
+    // which build of the hot loops runs here (core/kernel_isa.hpp); an unknown
+    // FORCELINE_KERNEL is reported as the error it would be in a run
+    try {
+      const auto k = forceline::core::resolve_kernel_isa(forceline::core::KernelIsa::automatic);
+      std::printf("hot loops: %s (AVX-512 build %s on this CPU)\n",
+                  forceline::core::kernel_isa_name(k),
+                  forceline::core::avx512_kernels_available() ? "available" : "not available");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "forceline: %s\n", e.what());
+      return 2;
+    }
     return 0;
   }
   const std::string name = argv[1];
