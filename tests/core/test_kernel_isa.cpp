@@ -25,6 +25,7 @@ struct Run {
   core::Particles particles;
   core::DynamicState state;
   std::vector<core::Contact> contacts;
+  core::KernelIsa ran = core::KernelIsa::automatic;  // the loops the simulation ran
 };
 
 // Grains rained onto a bumpy base in a box periodic in x and y, with a flat floor under the
@@ -49,7 +50,7 @@ Run rain(core::KernelIsa kernel, core::ContactLaw law, bool rescale, int threads
   core::Simulation sim(cfg, std::move(p));
   sim.run(20000);
   sim.evaluate_contacts();  // the recording evaluation (generic in both)
-  return {sim.particles(), sim.export_state(), sim.contacts()};
+  return {sim.particles(), sim.export_state(), sim.contacts(), sim.kernel_isa()};
 }
 
 bool same_bytes(const std::vector<double>& a, const std::vector<double>& b) {
@@ -80,6 +81,9 @@ TEST_CASE(
                 << c.rescale << ", threads " << c.threads << ", guard " << c.guard);
     const Run g = rain(core::KernelIsa::generic, c.law, c.rescale, c.threads, c.guard);
     const Run v = rain(core::KernelIsa::avx512, c.law, c.rescale, c.threads, c.guard);
+    // each run ran the loops asked for (else the comparison below compares a build with itself)
+    REQUIRE(g.ran == core::KernelIsa::generic);
+    REQUIRE(v.ran == core::KernelIsa::avx512);
     // the run did what it is meant to test: a bed (~500 contacts among 379 grains at the
     // end, measured), not a gas of binary collisions
     REQUIRE(g.contacts.size() > g.particles.size());
