@@ -59,8 +59,30 @@ inline void drift(double* __restrict x, double* __restrict y, double* __restrict
   }
 }
 
+// drift, and the rebuild test on the new positions: true when some particle is farther than
+// sqrt(thr) from its reference (position at the last neighbour build), or NaN (!(d2 <= thr)),
+// in one pass; no early exit, so that the loop vectorises (an or over the lanes)
+inline bool drift_check(double* __restrict x, double* __restrict y, double* __restrict z,
+                        const double* __restrict vx, const double* __restrict vy,
+                        const double* __restrict vz, const double* __restrict rx,
+                        const double* __restrict ry, const double* __restrict rz,
+                        std::size_t b, std::size_t e, double dtv, double thr) {
+  std::int64_t moved = 0;  // as wide as a double, and a select: SSE2 vectorises that too
+  for (std::size_t i = b; i < e; ++i) {
+    const double xi = x[i] + dtv * vx[i];
+    const double yi = y[i] + dtv * vy[i];
+    const double zi = z[i] + dtv * vz[i];
+    x[i] = xi;
+    y[i] = yi;
+    z[i] = zi;
+    const double dx = xi - rx[i], dy = yi - ry[i], dz = zi - rz[i];
+    moved = dx * dx + dy * dy + dz * dz <= thr ? moved : std::int64_t{1};
+  }
+  return moved != 0;
+}
+
 inline IntegratorLoops integrator_loops() {
-  return {&kick_linear, &kick_angular, &drift};
+  return {&kick_linear, &kick_angular, &drift, &drift_check};
 }
 
 }  // namespace forceline::core::FORCELINE_KERNEL_NS

@@ -56,6 +56,11 @@ struct IntegratorLoops {
   // x += dtv v
   void (*drift)(double* x, double* y, double* z, const double* vx, const double* vy,
                 const double* vz, std::size_t b, std::size_t e, double dtv);
+  // the same, and whether any new position lies farther than sqrt(thr) from (rx, ry, rz)
+  // or is not finite (the neighbour list's rebuild test, in the same pass)
+  bool (*drift_check)(double* x, double* y, double* z, const double* vx, const double* vy,
+                      const double* vz, const double* rx, const double* ry, const double* rz,
+                      std::size_t b, std::size_t e, double dtv, double thr);
 };
 
 namespace avx512 {

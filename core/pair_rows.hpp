@@ -59,8 +59,12 @@ inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end,
   std::int32_t k = begin < end ? off[begin] : 0;
   std::size_t open = begin;  // the row whose own sums are being accumulated
   double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+  // The sums belong to row `open`; the rows between it and `row` had no touching pair, so
+  // they are skipped rather than given +0 (a no-op on values that are never -0: the forces
+  // start at +0 and only pair sums are added, and x - x is +0), which on a sparse list
+  // (rain) would be a read and write of six arrays per particle for nothing.
   const auto close_rows_before = [&](std::size_t row) {
-    for (; open < row; ++open) {
+    if (open < row) {
       fx[open] += fxi;
       fy[open] += fyi;
       fz[open] += fzi;
@@ -68,6 +72,7 @@ inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end,
       ty[open] += tyi;
       tz[open] += tzi;
       fxi = fyi = fzi = txi = tyi = tzi = 0;
+      open = row;
     }
   };
   while (i < end) {

@@ -137,7 +137,6 @@ class Simulation {
   void pack_particles(std::size_t begin, std::size_t end);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
-  void body_forces();
   void initial_integrate();
   void final_integrate();
   void check_guard() const;
@@ -155,14 +154,15 @@ class Simulation {
   std::vector<std::int32_t> order_scratch_;
   std::vector<unsigned char> scratch_;
   std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
-  mutable std::vector<char> moved_;                  // needs_rebuild's per-thread flags
+  std::vector<char> moved_;  // per thread: a particle moved past half the skin (drift)
   std::vector<PairBlock> pair_blocks_;               // per-thread block of touching pairs
   std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
   std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
-  std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
-  std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
-  std::vector<std::int32_t> wall_max_particle_;      // and its particle
+  std::vector<std::array<double, 3>> wall_velocity_;  // each wall's velocity vector
+  std::vector<std::array<double, 3>> wall_partial_;   // wall force sums per thread and wall
+  std::vector<double> wall_max_ov_;                   // largest wall overlap, same index
+  std::vector<std::int32_t> wall_max_particle_;       // and its particle
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;
