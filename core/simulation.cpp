@@ -5,7 +5,6 @@
 
 #include <omp.h>
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <numeric>
 #include <sstream>
@@ -314,125 +313,106 @@ void Simulation::pair_forces(bool update_history) {
   }
 }
 
-// Gravity, the walls and the 2-D constraint in one pass over the particles: for each
-// particle the operations of the three separate passes this replaces (gravity on every
-// mobile grain, then each wall in order, then the planar zeroing), in their order, so the
-// bits are theirs; the wall sums are kept per thread and wall and added thread by thread
-// as before. One pass instead of 2 + walls: on a sparse bed (rain) these passes are most of
-// a step outside the pair loop.
 template <ContactLaw Law, bool Record>
 void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
   const ContactParams& cp = cfg_.contact;
-  const auto T = static_cast<std::size_t>(cfg_.threads);
-  const std::size_t W = cfg_.walls.size();
+  const int T = cfg_.threads;
   const bool guard = cfg_.guard;
-  const auto g = cfg_.gravity;
-  wall_velocity_.resize(W);  // member buffers: no allocation in the step loop
-  for (std::size_t w = 0; w < W; ++w) {
+  wall_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
+  wall_max_particle_.assign(static_cast<std::size_t>(2 * T), -1);  // (particle, wall) per thread
+  for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
     const Wall& wall = cfg_.walls[w];
-    wall_velocity_[w] = {
+    WallHistory& h = wall_hist_[w];
+    const double vwall[3] = {
         wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
         wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
         wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
-  }
-  // index t * W + w: thread t's sums, largest overlap and its particle for wall w
-  wall_partial_.assign(T * W, {0, 0, 0});
-  wall_max_ov_.assign(T * W, 0.0);
-  wall_max_particle_.assign(T * W, -1);
-  std::vector<std::vector<Contact>> rec(Record ? T * W : 0);
-  const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
-  parallel_chunks(cfg_.threads, n, [&](int thread, std::size_t b, std::size_t e) {
-    const std::size_t tw = static_cast<std::size_t>(thread) * W;
-    for (std::size_t i = b; i < e; ++i) {
-      const std::uint32_t flags = p_.flags[i];
-      if (!(flags & kFrozen)) {
-        const double m = p_.mass[i];
-        p_.fx[i] += m * g[0];
-        p_.fy[i] += m * g[1];
-        p_.fz[i] += m * g[2];
+    auto& partial = wall_partial_;  // member buffer: no allocation in the step loop
+    partial.assign(static_cast<std::size_t>(T), {0, 0, 0});
+    std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
+    parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
+      auto& acc = partial[static_cast<std::size_t>(t)];
+      for (std::size_t i = b; i < e; ++i) {
+        if (p_.flags[i] & kFrozen) continue;
         const double R = p_.radius[i];
-        for (std::size_t w = 0; w < W; ++w) {
-          const Wall& wall = cfg_.walls[w];
-          WallHistory& h = wall_hist_[w];
-          ContactInput c;
-          if (!wall_separation(wall, p_.x[i], p_.y[i], p_.z[i], R, c.delx, c.dely, c.delz)) {
-            // zeroed only where not already +0: a read instead of a write on most grains
-            if ((bits(h.s0[i]) | bits(h.s1[i]) | bits(h.s2[i])) != 0)
-              h.s0[i] = h.s1[i] = h.s2[i] = 0.0;
-            continue;
-          }
-          const auto& vwall = wall_velocity_[w];
-          c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
-          c.radsum = R;
-          c.hertz_a = R;
-          c.hertz_b = 1.0;
-          c.hertz_den = 1.0;
-          c.vr1 = p_.vx[i] - vwall[0];
-          c.vr2 = p_.vy[i] - vwall[1];
-          c.vr3 = p_.vz[i] - vwall[2];
-          c.ws1 = R * p_.wx[i];
-          c.ws2 = R * p_.wy[i];
-          c.ws3 = R * p_.wz[i];
-          c.meff = m;
-          c.mu = wall.mu;
-          double sh[3] = {h.s0[i], h.s1[i], h.s2[i]};
-          const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
-          h.s0[i] = sh[0];
-          h.s1[i] = sh[1];
-          h.s2[i] = sh[2];
-          p_.fx[i] += o.fx;
-          p_.fy[i] += o.fy;
-          p_.fz[i] += o.fz;
-          p_.tx[i] -= R * o.tor1;
-          p_.ty[i] -= R * o.tor2;
-          p_.tz[i] -= R * o.tor3;
-          auto& acc = wall_partial_[tw + w];
-          acc[0] += o.fx;
-          acc[1] += o.fy;
-          acc[2] += o.fz;
-          if (guard && R - o.r > wall_max_ov_[tw + w]) {
-            wall_max_ov_[tw + w] = R - o.r;
-            wall_max_particle_[tw + w] = static_cast<std::int32_t>(i);
-          }
-          if constexpr (Record) {
-            rec[tw + w].push_back(make_contact(static_cast<std::int32_t>(i), -1,
-                                               static_cast<std::int32_t>(w), c, o));
-          }
+        ContactInput c;
+        if (!wall_separation(wall, p_.x[i], p_.y[i], p_.z[i], R, c.delx, c.dely, c.delz)) {
+          h.s0[i] = h.s1[i] = h.s2[i] = 0.0;
+          continue;
+        }
+        c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
+        c.radsum = R;
+        c.hertz_a = R;
+        c.hertz_b = 1.0;
+        c.hertz_den = 1.0;
+        c.vr1 = p_.vx[i] - vwall[0];
+        c.vr2 = p_.vy[i] - vwall[1];
+        c.vr3 = p_.vz[i] - vwall[2];
+        c.ws1 = R * p_.wx[i];
+        c.ws2 = R * p_.wy[i];
+        c.ws3 = R * p_.wz[i];
+        c.meff = p_.mass[i];
+        c.mu = wall.mu;
+        double sh[3] = {h.s0[i], h.s1[i], h.s2[i]};
+        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
+        h.s0[i] = sh[0];
+        h.s1[i] = sh[1];
+        h.s2[i] = sh[2];
+        p_.fx[i] += o.fx;
+        p_.fy[i] += o.fy;
+        p_.fz[i] += o.fz;
+        p_.tx[i] -= R * o.tor1;
+        p_.ty[i] -= R * o.tor2;
+        p_.tz[i] -= R * o.tor3;
+        acc[0] += o.fx;
+        acc[1] += o.fy;
+        acc[2] += o.fz;
+        if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
+          wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
+          wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
+          wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
+        }
+        if constexpr (Record) {
+          rec[static_cast<std::size_t>(t)].push_back(
+              make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
         }
       }
-      if (flags & kPlanar) {  // 2-D mode: no force out of the x-z plane, no spin about x or z
-        p_.fy[i] = 0.0;
-        p_.tx[i] = 0.0;
-        p_.tz[i] = 0.0;
-        p_.vy[i] = 0.0;
-        p_.wx[i] = 0.0;
-        p_.wz[i] = 0.0;
-      }
-    }
-  });
-  for (std::size_t w = 0; w < W; ++w) {
+    });
     wall_force_[w] = {0, 0, 0};
-    for (std::size_t t = 0; t < T; ++t)
-      for (std::size_t a = 0; a < 3; ++a) wall_force_[w][a] += wall_partial_[t * W + w][a];
+    for (int t = 0; t < T; ++t)
+      for (int a = 0; a < 3; ++a)
+        wall_force_[w][static_cast<std::size_t>(a)] +=
+            partial[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
     if constexpr (Record)
-      for (std::size_t t = 0; t < T; ++t)
-        contacts_.insert(contacts_.end(), rec[t * W + w].begin(), rec[t * W + w].end());
+      for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
   }
-  // the first largest overlap in (thread, wall, particle) order, as the separate passes
-  // found it (each thread over wall 0's particles, then wall 1's, ...)
   max_wall_overlap_ = 0.0;
   max_wall_particle_ = max_wall_ = -1;
-  for (std::size_t t = 0; t < T; ++t)
-    for (std::size_t w = 0; w < W; ++w)
-      if (wall_max_ov_[t * W + w] > max_wall_overlap_) {
-        max_wall_overlap_ = wall_max_ov_[t * W + w];
-        max_wall_particle_ = wall_max_particle_[t * W + w];
-        max_wall_ = static_cast<std::int32_t>(w);
-      }
+  for (std::size_t t = 0; t < static_cast<std::size_t>(T); ++t)
+    if (wall_max_ov_[t] > max_wall_overlap_) {
+      max_wall_overlap_ = wall_max_ov_[t];
+      max_wall_particle_ = wall_max_particle_[2 * t];
+      max_wall_ = wall_max_particle_[2 * t + 1];
+    }
+}
+
+void Simulation::body_forces() {
+  const std::size_t n = p_.size();
+  const auto g = cfg_.gravity;
+  parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (p_.flags[i] & kFrozen) continue;
+      const double m = p_.mass[i];
+      p_.fx[i] += m * g[0];
+      p_.fy[i] += m * g[1];
+      p_.fz[i] += m * g[2];
+    }
+  });
 }
 
 void Simulation::compute_forces(bool update_history) {
+  const std::size_t n = p_.size();
   {
     ScopedPhase sp(timers_, Phase::pair);  // pair_forces zeroes the forces first
     const bool hertz = cfg_.contact.law == ContactLaw::hertz;
@@ -445,7 +425,8 @@ void Simulation::compute_forces(bool update_history) {
     }
   }
   {
-    ScopedPhase sp(timers_, Phase::walls);  // with gravity and the 2-D constraint
+    ScopedPhase sp(timers_, Phase::walls);
+    body_forces();
     const bool hertz = cfg_.contact.law == ContactLaw::hertz;
     if (record_) {
       hertz ? wall_forces<ContactLaw::hertz, true>(update_history)
@@ -454,6 +435,18 @@ void Simulation::compute_forces(bool update_history) {
       hertz ? wall_forces<ContactLaw::hertz, false>(update_history)
             : wall_forces<ContactLaw::hooke, false>(update_history);
     }
+    // 2-D mode: no force out of the x-z plane, no spin about x or z
+    parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        if (p_.flags[i] & kPlanar) {
+          p_.fy[i] = 0.0;
+          p_.tx[i] = 0.0;
+          p_.tz[i] = 0.0;
+          p_.vy[i] = 0.0;
+          p_.wx[i] = 0.0;
+          p_.wz[i] = 0.0;
+        }
+    });
   }
   record_ = false;
   check_guard();

@@ -137,6 +137,7 @@ class Simulation {
   void pack_particles(std::size_t begin, std::size_t end);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
+  void body_forces();
   void initial_integrate();
   void final_integrate();
   void check_guard() const;
@@ -159,10 +160,9 @@ class Simulation {
   std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
   std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
-  std::vector<std::array<double, 3>> wall_velocity_;  // each wall's velocity vector
-  std::vector<std::array<double, 3>> wall_partial_;   // wall force sums per thread and wall
-  std::vector<double> wall_max_ov_;                   // largest wall overlap, same index
-  std::vector<std::int32_t> wall_max_particle_;       // and its particle
+  std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
+  std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
+  std::vector<std::int32_t> wall_max_particle_;      // and its particle
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;
