@@ -131,3 +131,45 @@ TEST_CASE("same input and thread count give bitwise the same state (1, 2 and 3 t
     CHECK(worst < 1e-6);  // chaotic growth of round-off over 0.3 time units stays tiny
   }
 }
+
+TEST_CASE("a sparse gas (fewer listed pairs than n / 4) gives 1 and 3 threads the same motion") {
+  // Simulation::pack_particles packs only the rows with pairs and their partners when the
+  // list is that sparse, each thread the partners in its own row range. A record it failed
+  // to pack would be stale (a position v dt or more off, a contact missed or misplaced),
+  // which moves grains by far more than the round-off by which 1 and 3 threads differ.
+  const auto gas = [](int threads, std::int64_t& sparse_contact_samples) {
+    core::SimulationConfig cfg = test::silbert_config();
+    cfg.gravity = {0, 0, 0};
+    cfg.threads = threads;
+    cfg.box.lo = {0, 0, 0};
+    cfg.box.hi = {17.6, 17.6, 17.6};
+    cfg.box.periodic = {true, true, true};
+    // 512 grains 2.2 apart moving at up to 1 in each direction: solid fraction 0.05
+    core::Simulation sim(cfg, test::lattice_cluster(8, 8, 8, 2.2, 1.0, 13));
+    sparse_contact_samples = 0;
+    for (int chunk = 0; chunk < 200; ++chunk) {
+      sim.run(100);
+      const auto& rows = sim.neighbors();
+      std::int64_t touching = 0;
+      for (const auto l : rows.live) touching += l;
+      if (4 * rows.pairs() < sim.particles().size() && touching > 0) ++sparse_contact_samples;
+    }
+    return sim.particles();
+  };
+  std::int64_t samples1 = 0, samples3 = 0;
+  const core::Particles a = gas(1, samples1);
+  const core::Particles b = gas(3, samples3);
+  MESSAGE("samples with a sparse list and a contact: " << samples1 << " (1 thread), " << samples3
+                                                       << " (3 threads) of 200");
+  // the run tested what it is meant to: contacts while the list was sparse (65 of the 200
+  // samples when written; fewer than 30 would mean the gas no longer tests this path)
+  REQUIRE(samples1 >= 30);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t k = test::index_of(b, a.id[i]);
+    for (const auto& [u, v] : {std::pair{&a.x, &b.x}, std::pair{&a.y, &b.y}, std::pair{&a.z, &b.z}})
+      worst = std::max(worst, std::fabs((*u)[i] - (*v)[k]));
+  }
+  MESSAGE("max position difference, 1 against 3 threads, after 20000 steps: " << worst);
+  CHECK(worst < 1e-9);
+}
