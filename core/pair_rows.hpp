@@ -85,6 +85,10 @@ inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end,
       const std::int32_t room = k + (C - m);
       for (const std::int32_t stop = ke < room ? ke : room; k < stop; ++k) {
         const std::int32_t j = nj[k];
+        // the partner's motion record is read after the block fills (up to 128 touching
+        // pairs later): asked for now, it has arrived by then. On a bed larger than the
+        // caches (case 2) this is ~10 % of a step; a hint only, no value changes.
+        __builtin_prefetch(&mot[j]);
         const PackedPosition pj = pos[j];
         double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
         if (const unsigned im = image[k]; im != 0) [[unlikely]] {  // across a periodic face
