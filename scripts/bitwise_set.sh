@@ -2,7 +2,7 @@
 # The bitwise set: outputs that a change meant to keep every result's bits (docs/
 # PERFORMANCE.md, "What was optimised") must reproduce byte for byte. Runs one forceline
 # binary into OUTDIR; compare two such folders with `scripts/bitwise_set.sh --compare A B`.
-#   scripts/bitwise_set.sh FORCELINE OUTDIR     (~4 min on 2 cores)
+#   scripts/bitwise_set.sh FORCELINE OUTDIR     (~20 s on 2 cores)
 #   scripts/bitwise_set.sh --compare A B        (exit 1 on the first difference)
 # What it holds: a 3-D Hooke bed and its Hertz twin (800 grains, 60 000 steps of
 # `forceline advance`) at 1 and 2 threads and with the generic loops, and two 2-D
