@@ -3,7 +3,7 @@
 # PERFORMANCE.md, "What was optimised") must reproduce byte for byte. Runs one forceline
 # binary into OUTDIR; compare two such folders with `scripts/bitwise_set.sh --compare A B`.
 #   scripts/bitwise_set.sh FORCELINE OUTDIR     (~20 s on 2 cores)
-#   scripts/bitwise_set.sh --compare A B        (exit 1 on the first difference)
+#   scripts/bitwise_set.sh --compare A B        (names every file that differs; exit 1 if any)
 # What it holds: a 3-D Hooke bed and its Hertz twin (800 grains, 60 000 steps of
 # `forceline advance`) at 1 and 2 threads and with the generic loops, and two 2-D
 # realisations of the tiny bumpy silo and of the tiny funnel pile (`forceline run`, 2 threads:
@@ -33,23 +33,16 @@ def equal(u, v):  # the bytes, so that NaN equals the same NaN
 for fa in sorted(a.rglob("state.h5")):
     fb = b / fa.relative_to(a)
     with h5py.File(fa) as x, h5py.File(fb) as y:
-        items = []
-        x.visit(items.append)
-        names = set(items)
-        other = []
+        names, other = ["/"], ["/"]  # visit() leaves out the root group and its attributes
+        x.visit(names.append)
         y.visit(other.append)
-        same = names == set(other) and attrs(x).keys() == attrs(y).keys()
-        same = same and all(equal(v, attrs(y)[k])
-                            for k, v in attrs(x).items())
-        for n in sorted(names) if same else []:
+        same = names == other
+        for n in names if same else []:
             ox, oy = x[n], y[n]
             ax, ay = attrs(ox), attrs(oy)
-            if ax.keys() != ay.keys() or not all(
-                    equal(v, ay[k]) for k, v in ax.items()):
-                same = False
-            if isinstance(ox, h5py.Dataset) and (
-                    not equal(ox[()], oy[()])):
-                same = False
+            same = same and ax.keys() == ay.keys() and all(equal(v, ay[k]) for k, v in ax.items())
+            if isinstance(ox, h5py.Dataset):
+                same = same and isinstance(oy, h5py.Dataset) and equal(ox[()], oy[()])
         if not same:
             print("DIFFERENT:", fa.relative_to(a))
             bad = True
@@ -73,6 +66,6 @@ for law in hooke hertz; do
     --out "${law}_generic.dump" > /dev/null
 done
 for ex in 00_tiny_2d_silo 00_tiny_2d_funnel_pile_flow; do
-  "$fl" run "$root/examples/$ex.json" --out "$ex" --realisations 2 --threads 2 > /dev/null
+  "$fl" run "$root/examples/$ex.json" --out "$ex" --realisations 2 --threads 2 --log > "$ex.log" 2>&1
 done
 echo "wrote $out"
