@@ -6,6 +6,8 @@
 #include <omp.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numeric>
 #include <sstream>
 
@@ -313,6 +315,18 @@ void Simulation::pair_forces(bool update_history) {
   }
 }
 
+namespace {
+// True when a wall's stored shear of particle i is not all +0.0, so that leaving contact
+// must clear it. The bits, not the values, are tested: a -0.0 is cleared as before.
+inline bool history_set(const double* s0, const double* s1, const double* s2, std::size_t i) {
+  std::uint64_t a, b, c;
+  std::memcpy(&a, s0 + i, sizeof a);
+  std::memcpy(&b, s1 + i, sizeof b);
+  std::memcpy(&c, s2 + i, sizeof c);
+  return (a | b | c) != 0;
+}
+}  // namespace
+
 template <ContactLaw Law, bool Record>
 void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
@@ -331,14 +345,30 @@ void Simulation::wall_forces(bool update_history) {
     auto& partial = wall_partial_;  // member buffer: no allocation in the step loop
     partial.assign(static_cast<std::size_t>(T), {0, 0, 0});
     std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
+    // raw pointers, hoisted: the loop's stores cannot then make the compiler reload them.
+    // Most particles are nowhere near a given wall: for a plane, one coordinate and the
+    // radius decide that, before anything else is read
+    const double* px = p_.x.data();
+    const double* py = p_.y.data();
+    const double* pz = p_.z.data();
+    const double* rad = p_.radius.data();
+    const std::uint32_t* flags = p_.flags.data();
+    double* s0 = h.s0.data();
+    double* s1 = h.s1.data();
+    double* s2 = h.s2.data();
+    const bool plane = wall.kind == WallKind::plane;
+    const double* q = !plane ? nullptr : wall.axis == 0 ? px : wall.axis == 1 ? py : pz;
+    const double qpos = wall.position;
     parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
       auto& acc = partial[static_cast<std::size_t>(t)];
       for (std::size_t i = b; i < e; ++i) {
-        if (p_.flags[i] & kFrozen) continue;
-        const double R = p_.radius[i];
+        const double R = rad[i];
         ContactInput c;
-        if (!wall_separation(wall, p_.x[i], p_.y[i], p_.z[i], R, c.delx, c.dely, c.delz)) {
-          h.s0[i] = h.s1[i] = h.s2[i] = 0.0;
+        if ((plane && std::fabs(q[i] - qpos) > R) || (flags[i] & kFrozen) ||
+            !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
+          // out of contact: its shear history goes (a frozen grain's is never set); read
+          // first, so that the history's cache lines stay clean where nothing touches
+          if (!(flags[i] & kFrozen) && history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
           continue;
         }
         c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
@@ -354,11 +384,11 @@ void Simulation::wall_forces(bool update_history) {
         c.ws3 = R * p_.wz[i];
         c.meff = p_.mass[i];
         c.mu = wall.mu;
-        double sh[3] = {h.s0[i], h.s1[i], h.s2[i]};
+        double sh[3] = {s0[i], s1[i], s2[i]};
         const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
-        h.s0[i] = sh[0];
-        h.s1[i] = sh[1];
-        h.s2[i] = sh[2];
+        s0[i] = sh[0];
+        s1[i] = sh[1];
+        s2[i] = sh[2];
         p_.fx[i] += o.fx;
         p_.fy[i] += o.fy;
         p_.fz[i] += o.fz;
@@ -400,19 +430,43 @@ void Simulation::wall_forces(bool update_history) {
 void Simulation::body_forces() {
   const std::size_t n = p_.size();
   const auto g = cfg_.gravity;
+  double* fx = p_.fx.data();
+  double* fy = p_.fy.data();
+  double* fz = p_.fz.data();
+  const double* mass = p_.mass.data();
+  const std::uint32_t* flags = p_.flags.data();
+  // selects, not a branch, so that the loop vectorises; a frozen grain keeps its force's
+  // bits (adding m g * 0 would turn a -0.0 into +0.0)
   parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      if (p_.flags[i] & kFrozen) continue;
-      const double m = p_.mass[i];
-      p_.fx[i] += m * g[0];
-      p_.fy[i] += m * g[1];
-      p_.fz[i] += m * g[2];
+      const bool frozen = (flags[i] & kFrozen) != 0;
+      const double m = mass[i];
+      fx[i] = frozen ? fx[i] : fx[i] + m * g[0];
+      fy[i] = frozen ? fy[i] : fy[i] + m * g[1];
+      fz[i] = frozen ? fz[i] : fz[i] + m * g[2];
     }
   });
 }
 
-void Simulation::compute_forces(bool update_history) {
+// 2-D mode: no force out of the x-z plane, no spin about x or z (frozen grains too). A
+// branch, not selects: in 3-D the loop then only reads the flags
+void Simulation::planar_constraint() {
   const std::size_t n = p_.size();
+  const std::uint32_t* flags = p_.flags.data();
+  parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      if (flags[i] & kPlanar) {
+        p_.fy[i] = 0.0;
+        p_.tx[i] = 0.0;
+        p_.tz[i] = 0.0;
+        p_.vy[i] = 0.0;
+        p_.wx[i] = 0.0;
+        p_.wz[i] = 0.0;
+      }
+  });
+}
+
+void Simulation::compute_forces(bool update_history) {
   {
     ScopedPhase sp(timers_, Phase::pair);  // pair_forces zeroes the forces first
     const bool hertz = cfg_.contact.law == ContactLaw::hertz;
@@ -435,18 +489,7 @@ void Simulation::compute_forces(bool update_history) {
       hertz ? wall_forces<ContactLaw::hertz, false>(update_history)
             : wall_forces<ContactLaw::hooke, false>(update_history);
     }
-    // 2-D mode: no force out of the x-z plane, no spin about x or z
-    parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i)
-        if (p_.flags[i] & kPlanar) {
-          p_.fy[i] = 0.0;
-          p_.tx[i] = 0.0;
-          p_.tz[i] = 0.0;
-          p_.vy[i] = 0.0;
-          p_.wx[i] = 0.0;
-          p_.wz[i] = 0.0;
-        }
-    });
+    planar_constraint();
   }
   record_ = false;
   check_guard();

@@ -138,6 +138,7 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void body_forces();
+  void planar_constraint();
   void initial_integrate();
   void final_integrate();
   void check_guard() const;

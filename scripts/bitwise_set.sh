@@ -8,22 +8,23 @@
 # `forceline advance`) at 1 and 2 threads and with the generic loops, and two 2-D
 # realisations of the tiny bumpy silo and of the tiny funnel pile (`forceline run`, 2 threads:
 # their state files, compared dataset by dataset and attribute by attribute, byte for byte, but for the
-# run's wall clock).
+# run's wall clock and the writing build's version).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [[ "${1:-}" == "--compare" ]]; then
   a=$2 b=$3 bad=0
   for f in "$a"/*.dump; do
+    [[ -e $f ]] || continue  # no dumps: a folder of states only
     cmp -s "$f" "$b/$(basename "$f")" || { echo "DIFFERENT: $(basename "$f")"; bad=1; }
   done
   # every dataset and attribute byte for byte, but the run's own clock (wall_seconds and
-  # the phase timers)
+  # the phase timers) and the build that wrote it (code_version: two builds are compared)
   py=${FORCELINE_PYTHON:-/usr/bin/python3}; [[ -x $py ]] || py=python3
   "$py" - "$a" "$b" <<'PY' || bad=1
 import pathlib, sys
 import h5py, numpy as np
 a, b = map(pathlib.Path, sys.argv[1:])
-clock = {"wall_seconds", "phase_timers"}
+clock = {"wall_seconds", "phase_timers", "code_version"}
 bad = False
 def attrs(o):
     return {k: o.attrs[k] for k in o.attrs if k not in clock}
