@@ -168,10 +168,14 @@ void NeighborRows::mark_images(const NeighborInput& in) {
     }
 }
 
-void NeighborList::restore(NeighborRows rows, int threads, const NeighborInput& in) {
+void NeighborList::restore(NeighborRows rows, int threads, const NeighborInput& in,
+                           bool stale) {
   cur_ = std::move(rows);
   cur_.mark_live();  // a checkpoint holds the history, not the flags or the images
-  cur_.mark_images(in);
+  if (stale)
+    cur_.image.assign(cur_.pairs(), 0);
+  else
+    cur_.mark_images(in);
   old_ = NeighborRows{};
   partition(std::max(1, threads));
 }

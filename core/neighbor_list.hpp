@@ -66,8 +66,11 @@ class NeighborList {
   const NeighborRows& rows() const { return cur_; }
 
   // Installs rows saved in a checkpoint (and recomputes the thread partition and, from the
-  // positions, the images).
-  void restore(NeighborRows rows, int threads, const NeighborInput& in);
+  // positions, the images). `stale`: the rows are those of the particles before grains were
+  // added or removed, kept only for the rebuild due next, which reads their pairs and shear
+  // history and nothing else; their indices do not refer to the current positions, so no
+  // images are computed from them.
+  void restore(NeighborRows rows, int threads, const NeighborInput& in, bool stale = false);
 
   // Row ranges with about equal numbers of pairs, one per thread (deterministic).
   std::span<const std::int32_t> row_partition() const { return partition_; }

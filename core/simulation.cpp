@@ -87,10 +87,18 @@ Simulation::Simulation(SimulationConfig config, Particles particles, const Dynam
   if (s.prev_index.size() != n || s.wall_shear.size() != cfg_.walls.size() ||
       s.walls.size() != cfg_.walls.size())
     throw std::invalid_argument("checkpoint state does not match the particles or the walls");
-  if (s.setup_done && (s.rows.rows() != n || s.reference[0].size() != n))
+  // A list over other particles is a checkpoint taken after grains were added or removed
+  // and before the rebuild that this flags (remove_particles, particles_added); prev_index
+  // then maps each particle to its row in that list.
+  const bool stale = s.rows.rows() != n || s.reference[0].size() != n;
+  if (s.setup_done && stale && !s.force_rebuild)
     throw std::invalid_argument("checkpoint neighbour list does not match the particles");
+  for (const std::int32_t k : s.prev_index)
+    if (k < -1 || (k >= 0 && static_cast<std::size_t>(k) >= s.rows.rows()))
+      throw std::invalid_argument("checkpoint previous index past the neighbour list");
   nlist_.restore(s.rows, cfg_.threads,
-                 NeighborInput{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin});
+                 NeighborInput{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin},
+                 stale);
   ref_ = s.reference;
   prev_index_ = s.prev_index;
   for (std::size_t w = 0; w < wall_hist_.size(); ++w) {

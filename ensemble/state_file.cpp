@@ -675,10 +675,13 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (const auto& ref : d.reference)
       if (ref.size() != rows && !(ref.empty() && rows == 0))
         bad(g.where("reference_x"), "reference positions do not match the neighbour rows");
-    if (d.setup_done && rows != n) bad(g.where(""), "neighbour rows do not match the particles");
+    // rows over other particles: grains were added or removed since the last build, and
+    // the rebuild due next (force_rebuild) carries their history through prev_index
+    if (d.setup_done && rows != n && !d.force_rebuild)
+      bad(g.where(""), "neighbour rows do not match the particles");
     for (std::size_t i = 0; i < n; ++i)
       if (d.prev_index[i] < -1 ||
-          (d.prev_index[i] >= 0 && static_cast<std::size_t>(d.prev_index[i]) >= std::max(rows, n)))
+          (d.prev_index[i] >= 0 && static_cast<std::size_t>(d.prev_index[i]) >= rows))
         bad(root.where("prev_index"),
             "particle " + std::to_string(i) + " has an out-of-range previous index");
   }

@@ -115,6 +115,31 @@ inline void check_same_state(const std::string& a, const std::string& b) {
   CHECK(sa.record.removed == sb.record.removed);
 }
 
+// Realisation `index` of `e` continued from the checkpoint `c` read back from a file, as
+// `forceline run` resumes one (the simulation, depositor and protocol state restored).
+inline ensemble::RealisationRunner resume_from(const ensemble::Experiment& e, std::int64_t index,
+                                               ensemble::Checkpoint c) {
+  core::Simulation sim(e.model, std::move(c.particles), c.dynamic);
+  core::Depositor dep(e.deposition, c.provenance.seed);
+  dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id, c.depositor.last_time,
+              c.depositor.rng);
+  return ensemble::RealisationRunner(e, index, std::move(sim), std::move(dep), c.progress);
+}
+
+// Every particle field of two simulations is bitwise identical.
+inline void check_same_particles(const core::Particles& pa, const core::Particles& pb) {
+  REQUIRE(pa.size() == pb.size());
+  pa.for_each_field([&](const char* name, const auto& v, bool) {
+    pb.for_each_field([&](const char* other, const auto& w, bool) {
+      if constexpr (std::is_same_v<decltype(v), decltype(w)>)
+        if (std::strcmp(name, other) == 0) {
+          INFO("field " << name);
+          CHECK(same_bits(v, w));
+        }
+    });
+  });
+}
+
 inline std::string forceline_binary() {
   return std::string(FORCELINE_BINARY_DIR) + "/apps/forceline";
 }

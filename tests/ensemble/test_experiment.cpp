@@ -9,6 +9,8 @@
 #include <limits>
 
 #include "ensemble/experiment.hpp"
+#include "ensemble/state_file.hpp"
+#include "ensemble_support.hpp"
 
 using namespace forceline;
 using nlohmann::json;
@@ -26,6 +28,14 @@ json tiny_pile() {
     "deletion": {"radius": 8, "z_below": -1},
     "stop": {"max_time": 200}
   })");
+}
+
+// The tiny pile without its deletion rule: what rolls off the row (|x| > 8) falls out
+// through the box's floor face at z = -2 and is removed there.
+ensemble::Experiment pile_without_deletion() {
+  json j = tiny_pile();
+  j.erase("deletion");
+  return ensemble::read_experiment(j, "tiny.json");
 }
 
 std::string error_of(const json& j) {
@@ -257,12 +267,9 @@ TEST_CASE("a tiny 2-D pile reaches the static state, deleting what falls off the
 }
 
 TEST_CASE("grains that fall below the box are removed and named, so the pile still stops") {
-  // the tiny pile without its deletion rule: what rolls off the row (|x| > 8) falls past
-  // the base, out through the box's floor face at z = -2, and nothing below brings it back;
-  // kept, it would fall for ever and hold the energy above the threshold to max_time
-  json j = tiny_pile();
-  j.erase("deletion");
-  const auto e = ensemble::read_experiment(j, "tiny.json");
+  // what rolls off the row falls past the base and nothing below brings it back; kept, it
+  // would fall for ever and hold the energy above the threshold to max_time
+  const auto e = pile_without_deletion();
   ensemble::RealisationRunner run(e, 0);
   const auto r = run.run();
   MESSAGE(r.message << "; retained " << r.retained << " of " << r.inserted << " at t = " << r.time);
@@ -276,6 +283,43 @@ TEST_CASE("grains that fall below the box are removed and named, so the pile sti
   const auto& p = run.simulation().particles();
   for (std::size_t i = 0; i < p.size(); ++i)
     if (!(p.flags[i] & core::kFrozen)) CHECK(p.z[i] >= -2.0);
+}
+
+TEST_CASE("a checkpoint taken after grains fell below the box continues bitwise, the count kept") {
+  // the pile of the test above, stopped at the first check point after a grain has fallen,
+  // written to HDF5, read back and continued: the same static state bit for bit, and the
+  // fallen and removed counts (and the message that names them) carried across the file
+  const auto e = pile_without_deletion();
+  ensemble::RealisationRunner a(e, 0);
+  const auto ra = a.run();
+  REQUIRE(ra.is_static);
+  REQUIRE(ra.removed > 1);
+  const std::string path = test::scratch("fallen_checkpoint") + "/checkpoint.h5";
+  ensemble::RealisationRunner b(e, 0);
+  std::int64_t fallen_then = 0;
+  b.run([&](const ensemble::RealisationRunner& r) {
+    if (r.progress().fallen == 0) return true;
+    fallen_then = r.progress().fallen;
+    ensemble::Provenance p;
+    p.experiment = e.source;
+    p.seed = r.seed();
+    ensemble::write_checkpoint(path, ensemble::make_checkpoint(r, p, 0.0));
+    return false;
+  });
+  // more grains fall after the checkpoint than before it, so the counts must add up
+  REQUIRE(fallen_then > 0);
+  REQUIRE(fallen_then < ra.removed);
+  ensemble::Checkpoint c = ensemble::read_checkpoint(path);
+  CHECK(c.progress.fallen == fallen_then);
+  CHECK(c.progress.removed == fallen_then);
+  ensemble::RealisationRunner resumed = test::resume_from(e, 0, std::move(c));
+  const auto rr = resumed.run();
+  CHECK(rr.is_static);
+  CHECK(rr.removed == ra.removed);
+  CHECK(rr.retained == ra.retained);
+  CHECK(rr.message == ra.message);
+  CHECK(resumed.simulation().step_count() == a.simulation().step_count());
+  test::check_same_particles(a.simulation().particles(), resumed.simulation().particles());
 }
 
 TEST_CASE("a pile pours until the retained count levels off, never before level_off/start") {

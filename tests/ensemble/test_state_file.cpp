@@ -88,11 +88,7 @@ TEST_CASE(
   CHECK(c.wall_seconds == 1.5);
   CHECK(c.provenance.realisation == 2);
   CHECK(c.provenance.experiment == t.e.source);
-  core::Simulation sim(t.e.model, std::move(c.particles), c.dynamic);
-  core::Depositor dep(t.e.deposition, c.provenance.seed);
-  dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id, c.depositor.last_time,
-              c.depositor.rng);
-  ensemble::RealisationRunner resumed(t.e, 2, std::move(sim), std::move(dep), c.progress);
+  ensemble::RealisationRunner resumed = test::resume_from(t.e, 2, std::move(c));
   // the progress line right after the resume gives the grains' energy (they are falling),
   // not the zero of a check that has not happened yet, which read as a static state
   {
@@ -105,19 +101,8 @@ TEST_CASE(
   }
   const auto res = resumed.run();
   CHECK(res.is_static);
-  const auto& pa = a.simulation().particles();
-  const auto& pb = resumed.simulation().particles();
-  REQUIRE(pa.size() == pb.size());
   CHECK(a.simulation().step_count() == resumed.simulation().step_count());
-  pa.for_each_field([&](const char* name, const auto& v, bool) {
-    pb.for_each_field([&](const char* other, const auto& w, bool) {
-      if constexpr (std::is_same_v<decltype(v), decltype(w)>)
-        if (std::strcmp(name, other) == 0) {
-          INFO("field " << name);
-          CHECK(test::same_bits(v, w));
-        }
-    });
-  });
+  test::check_same_particles(a.simulation().particles(), resumed.simulation().particles());
 }
 
 TEST_CASE("a state round-trips through HDF5 with its contact network, walls and provenance") {
