@@ -105,6 +105,39 @@ TEST_CASE(
   test::check_same_particles(a.simulation().particles(), resumed.simulation().particles());
 }
 
+TEST_CASE("a checkpoint taken at the check point of a fill, before the rebuild, continues bitwise") {
+  // at the check point where the second fill is inserted the neighbour list is still that
+  // of the particles before it (the rebuild comes with the next step): the checkpoint holds
+  // it as it is, and the resumed run carries its history through that rebuild
+  Tiny t;
+  const std::string path = test::scratch("ckpt_at_fill") + "/checkpoint.h5";
+  ensemble::RealisationRunner a(t.e, 1);
+  a.run();
+  ensemble::RealisationRunner b(t.e, 1);
+  std::int64_t first_fill = -1;
+  bool written = false;
+  b.run([&](const ensemble::RealisationRunner& r) {
+    const auto inserted = static_cast<std::int64_t>(r.depositor().inserted());
+    if (first_fill < 0) first_fill = inserted;
+    if (inserted == first_fill) return true;
+    ensemble::Provenance p;
+    p.experiment = t.e.source;
+    p.seed = r.seed();
+    p.realisation = 1;
+    ensemble::write_checkpoint(path, ensemble::make_checkpoint(r, p, 0.0));
+    written = true;
+    return false;
+  });
+  REQUIRE(written);
+  ensemble::Checkpoint c = ensemble::read_checkpoint(path);
+  CHECK(c.dynamic.force_rebuild);
+  CHECK(c.dynamic.rows.rows() < c.particles.size());  // the list of before the fill
+  ensemble::RealisationRunner resumed = test::resume_from(t.e, 1, std::move(c));
+  CHECK(resumed.run().is_static);
+  CHECK(a.simulation().step_count() == resumed.simulation().step_count());
+  test::check_same_particles(a.simulation().particles(), resumed.simulation().particles());
+}
+
 TEST_CASE("a state round-trips through HDF5 with its contact network, walls and provenance") {
   Tiny t;
   const std::string dir = test::scratch("state_roundtrip");
