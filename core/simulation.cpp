@@ -96,6 +96,25 @@ Simulation::Simulation(SimulationConfig config, Particles particles, const Dynam
   for (const std::int32_t k : s.prev_index)
     if (k < -1 || (k >= 0 && static_cast<std::size_t>(k) >= s.rows.rows()))
       throw std::invalid_argument("checkpoint previous index past the neighbour list");
+  // a half list in compressed rows: each partner after its row, in range
+  const NeighborRows& r = s.rows;
+  if (!r.offsets.empty() && (r.offsets.front() != 0 ||
+                             static_cast<std::size_t>(r.offsets.back()) != r.j.size()))
+    throw std::invalid_argument("checkpoint neighbour offsets do not span the pair list");
+  if (r.s0.size() != r.j.size() || r.s1.size() != r.j.size() || r.s2.size() != r.j.size())
+    throw std::invalid_argument("checkpoint shear history and pair list of different lengths");
+  for (std::size_t i = 0; i < r.rows(); ++i)
+    if (r.offsets[i + 1] < r.offsets[i])
+      throw std::invalid_argument("checkpoint neighbour offsets decrease at row " +
+                                  std::to_string(i));
+  for (std::size_t i = 0; i < r.rows(); ++i)
+    for (auto k = static_cast<std::size_t>(r.offsets[i]);
+         k < static_cast<std::size_t>(r.offsets[i + 1]); ++k)
+      if (r.j[k] <= static_cast<std::int32_t>(i) ||
+          static_cast<std::size_t>(r.j[k]) >= r.rows())
+        throw std::invalid_argument("checkpoint neighbour pair " + std::to_string(k) +
+                                    " of row " + std::to_string(i) +
+                                    " does not refer to a later row of the list");
   nlist_.restore(s.rows, cfg_.threads,
                  NeighborInput{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin},
                  stale);
@@ -370,13 +389,14 @@ void Simulation::wall_forces(bool update_history) {
     parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
       auto& acc = partial[static_cast<std::size_t>(t)];
       for (std::size_t i = b; i < e; ++i) {
+        if (flags[i] & kFrozen) continue;  // no wall force; its history is never set
         const double R = rad[i];
         ContactInput c;
-        if ((plane && std::fabs(q[i] - qpos) > R) || (flags[i] & kFrozen) ||
+        if ((plane && std::fabs(q[i] - qpos) > R) ||
             !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
-          // out of contact: its shear history goes (a frozen grain's is never set); read
-          // first, so that the history's cache lines stay clean where nothing touches
-          if (!(flags[i] & kFrozen) && history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
+          // out of contact: its shear history goes; read first, so that the history's
+          // cache lines stay clean where nothing touches
+          if (history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
           continue;
         }
         c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;

@@ -670,6 +670,16 @@ Checkpoint read_checkpoint(const std::string& path) {
       if (r.j[k] < 0 || static_cast<std::size_t>(r.j[k]) >= rows)
         bad(g.where("j"), "pair " + std::to_string(k) + " refers to row " + std::to_string(r.j[k]) +
                               " of " + std::to_string(rows));
+    // a half list: each pair in the row of its lower index, so a partner comes after its row
+    // (the threads' ownership of the forces and the force loop rely on it; a pair of a grain
+    // with itself would divide by a zero distance)
+    for (std::size_t i = 0; i + 1 < r.offsets.size(); ++i)
+      for (auto k = static_cast<std::size_t>(r.offsets[i]);
+           k < static_cast<std::size_t>(r.offsets[i + 1]); ++k)
+        if (static_cast<std::size_t>(r.j[k]) <= i)
+          bad(g.where("j"), "pair " + std::to_string(k) + " of row " + std::to_string(i) +
+                                " refers to row " + std::to_string(r.j[k]) +
+                                ", not to one after it (a half list)");
     if (r.s0.size() != r.j.size() || r.s1.size() != r.j.size() || r.s2.size() != r.j.size())
       bad(g.where(""), "shear history and pair list of different lengths");
     for (const auto& ref : d.reference)

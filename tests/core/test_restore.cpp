@@ -100,3 +100,43 @@ TEST_CASE("continuing from an exported state is bitwise identical to an uninterr
     CHECK(same(b.particles(), ref.particles()));
   }
 }
+
+TEST_CASE("a state whose neighbour list is not a half list over its rows is refused") {
+  // what the force loop and the threads' ownership of the forces rely on: every partner
+  // after its row and inside the list, offsets that span the pairs, one history per pair
+  const World w = world(1);
+  core::Simulation a(w.cfg, core::Particles{});
+  core::Depositor dep(w.spec, 99);
+  advance(a, dep, w.del, 300);
+  const core::DynamicState good = a.export_state();
+  REQUIRE(good.rows.pairs() > 10);
+  std::size_t first = 0;  // the first row with a pair
+  while (good.rows.offsets[first + 1] == good.rows.offsets[first]) ++first;
+  const auto refused = [&](const core::DynamicState& s, const char* what) {
+    std::string msg;
+    try {
+      core::Simulation b(w.cfg, a.particles(), s);
+    } catch (const std::invalid_argument& e) {
+      msg = e.what();
+    }
+    CAPTURE(msg);
+    CHECK(msg.find(what) != std::string::npos);
+  };
+  core::Simulation ok(w.cfg, a.particles(), good);  // the untouched state is accepted
+  auto s = good;
+  s.rows.j[static_cast<std::size_t>(s.rows.offsets[first])] = static_cast<std::int32_t>(first);
+  refused(s, "does not refer to a later row");  // a grain paired with itself
+  s = good;
+  s.rows.j.back() = static_cast<std::int32_t>(s.rows.rows());
+  refused(s, "does not refer to a later row");  // past the list
+  s = good;
+  s.rows.offsets.back() -= 1;
+  refused(s, "do not span the pair list");
+  s = good;
+  s.rows.offsets[first + 1] = s.rows.offsets.back() + 0;  // row `first` swallows the rest
+  s.rows.offsets[first + 2] = 0;
+  refused(s, "decrease at row");
+  s = good;
+  s.rows.s1.pop_back();
+  refused(s, "shear history and pair list of different lengths");
+}

@@ -464,6 +464,17 @@ copy(src, dst)
        },
        {"@: /neighbors/j: pair 0 refers to row 999999"},
        Kind::checkpoint},
+      {"a neighbour pair naming its own row or an earlier one",
+       [](const std::string& bad, Kind, std::size_t) {
+         auto f = ensemble::h5::File::open(bad, true);
+         const auto m = f.root().group("neighbors").read<std::int32_t>("j").size();
+         f.close();
+         if (m == 0) return false;
+         replace_dataset(bad, "neighbors", "j", std::vector<std::int32_t>(m, 0));
+         return true;
+       },
+       {"@: /neighbors/j: pair 0 of row ", " refers to row 0, not to one after it"},
+       Kind::checkpoint},
       {"a random-number generator state that does not parse",
        [](const std::string& bad, Kind, std::size_t) {
          replace_dataset(bad, "depositor", "rng_state", std::vector<std::uint8_t>{'4', '2', 'x'});
