@@ -444,20 +444,30 @@ int run_pipeline(const PipelineOptions& o) {
   eo.realisations = o.realisations;
   eo.threads = o.threads;
   eo.stop = o.stop;
-  const auto rep = ensemble::run_ensemble(eo);
-  std::printf("pipeline: [run] %d static, %d not static, %d done earlier, %d failed, %d interrupted\n",
-              rep.done, rep.not_static, rep.skipped, rep.failed, rep.interrupted);
-  if (rep.interrupted > 0 || (o.stop && o.stop->load())) {
-    std::fprintf(stderr, "pipeline: interrupted; rerun the same command to continue\n");
-    return 130;
-  }
-  for (const auto& oc : rep.outcomes)
-    if (oc.status == ensemble::RealisationOutcome::Status::failed)
-      std::fprintf(stderr, "pipeline: realisation %lld failed: %s\n",
-                   static_cast<long long>(oc.index), oc.message.c_str());
-  if (rep.failed > 0) {
-    std::fprintf(stderr, "pipeline: stopped after the run (%d realisations failed)\n", rep.failed);
-    return 1;
+  eo.resume = !o.run;  // --no-run: DIR must already hold the ensemble
+  int not_finished = 0;  // --no-run: realisations without a state yet, left out
+  if (!o.run) {
+    const auto rep = ensemble::summarise_ensemble(eo);
+    not_finished = rep.interrupted;
+    std::printf("pipeline: [run] not run (--no-run): %d static, %d not static, %d not finished\n",
+                rep.done, rep.not_static, rep.interrupted);
+  } else {
+    const auto rep = ensemble::run_ensemble(eo);
+    std::printf(
+        "pipeline: [run] %d static, %d not static, %d done earlier, %d failed, %d interrupted\n",
+        rep.done, rep.not_static, rep.skipped, rep.failed, rep.interrupted);
+    if (rep.interrupted > 0 || (o.stop && o.stop->load())) {
+      std::fprintf(stderr, "pipeline: interrupted; rerun the same command to continue\n");
+      return 130;
+    }
+    for (const auto& oc : rep.outcomes)
+      if (oc.status == ensemble::RealisationOutcome::Status::failed)
+        std::fprintf(stderr, "pipeline: realisation %lld failed: %s\n",
+                     static_cast<long long>(oc.index), oc.message.c_str());
+    if (rep.failed > 0) {
+      std::fprintf(stderr, "pipeline: stopped after the run (%d realisations failed)\n", rep.failed);
+      return 1;
+    }
   }
   std::vector<std::string> states;
   int not_static = 0;
@@ -625,7 +635,7 @@ int run_pipeline(const PipelineOptions& o) {
                 v["l2"].get<double>(), v["rms_dem"].get<double>());
 
   // ---- figures
-  int code = not_static > 0 ? 3 : 0;
+  int code = not_static > 0 || not_finished > 0 ? 3 : 0;
   const fs::path figdir = dir / "figures";
   std::vector<std::string> figures;
   if (o.figures) {
@@ -691,6 +701,7 @@ int run_pipeline(const PipelineOptions& o) {
              {"scale", e.scale},
              {"realisations_analysed", states.size()},
              {"realisations_not_static", not_static},
+             {"realisations_not_finished", not_finished},
              {"particles", mean_se(particles).first},
              {"packing_fraction", {mean_se(phi).first, mean_se(phi).second}},
              {"coordination", {mean_se(z).first, mean_se(z).second}},
@@ -725,7 +736,11 @@ int run_pipeline(const PipelineOptions& o) {
      << (e.planar ? " per unit thickness d_p" : "") << ".\n\n";
   md << "| quantity | value |\n|---|---|\n";
   md << "| static realisations analysed | " << states.size()
-     << (not_static ? " (" + std::to_string(not_static) + " not static, left out)" : "") << " |\n";
+     << (not_static ? " (" + std::to_string(not_static) + " not static, left out)" : "")
+     << (not_finished ? " (" + std::to_string(not_finished) +
+                            " not finished, left out: `--no-run`, the ensemble still incomplete)"
+                      : "")
+     << " |\n";
   md << "| grains per realisation (mean) | " << fixed(mean_se(particles).first, 0) << " |\n";
   md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(phi), 4) << " |\n";
   md << "| coordination number | " << pm(mean_se(z)) << " |\n";

@@ -27,12 +27,13 @@ struct PipelineOptions {
   ensemble::reducers::AnalysisOptions analysis;
   std::string drift_form;   // empty: from the geometry (see drift_form_for)
   bool figures = true;      // run the plotting script
+  bool run = true;          // false (--no-run): analyse the finished realisations, run none
   std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
   const std::atomic<bool>* stop = nullptr;
 };
 
-// Returns the exit code: 0 done; 3 some realisations were not static (analysed without
-// them); 4 the figures could not be made (everything else done); 1 failures;
+// Returns the exit code: 0 done; 3 some realisations were not static or (--no-run) not
+// finished (analysed without them); 4 the figures could not be made (everything else done); 1 failures;
 // 128 + signal when interrupted.
 int run_pipeline(const PipelineOptions& options);
 

@@ -30,9 +30,11 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
   --seed S            seed of the walks (default 1)
   --allow-not-static  analyse states that reached the time limit too
   --no-figures        skip the plotting script (python3 with matplotlib and h5py)
+  --no-run            run no realisation: analyse those DIR holds finished (while the
+                      others still run, e.g. as shards); DIR/summary.json is rewritten
 
-Exit status: 0 done; 3 some realisations were not static (left out); 4 figures failed;
-1 error; 130/143 interrupted (checkpoints written).
+Exit status: 0 done; 3 some realisations were not static or not finished (left out);
+4 figures failed; 1 error; 130/143 interrupted (checkpoints written).
 )";
 }  // namespace
 
@@ -70,6 +72,8 @@ int verb_pipeline(const Args& args) {
       o.analysis.allow_not_static = true;
     } else if (s == "--no-figures") {
       o.figures = false;
+    } else if (s == "--no-run") {
+      o.run = false;
     } else if (!s.empty() && s[0] == '-') {
       throw std::invalid_argument("unknown option '" + s + "' (see forceline pipeline --help)");
     } else if (o.experiment.empty()) {

@@ -244,25 +244,12 @@ MergeReport merge_ensembles(const std::vector<std::string>& dirs, const std::str
       summaries.push_back(fs::absolute(f.path()).lexically_normal().string());
     }
   }
-  std::vector<RealisationOutcome> outcomes;
-  for (std::int64_t k = 0; k < g.realisations; ++k) {
-    RealisationOutcome oc;
-    oc.index = k;
-    const std::string state = (fs::path(realisation_dir(out, k)) / "state.h5").string();
-    if (fs::exists(state)) {
-      const ParticleState h = read_state_header(state);
-      oc.status =
-          h.is_static ? RealisationOutcome::Status::done : RealisationOutcome::Status::not_static;
-      oc.message = h.message;
-    } else {
-      rep.missing.push_back(k);
-      const auto f = failures.find(k);
-      oc.status = f != failures.end() ? RealisationOutcome::Status::failed
-                                      : RealisationOutcome::Status::interrupted;
-      oc.message = f != failures.end() ? f->second : "no state.h5 in any merged folder";
-    }
-    outcomes.push_back(std::move(oc));
-  }
+  std::vector<RealisationOutcome> outcomes =
+      outcomes_on_disk(out, g.realisations, failures, "no state.h5 in any merged folder");
+  for (const auto& oc : outcomes)
+    if (oc.status == RealisationOutcome::Status::failed ||
+        oc.status == RealisationOutcome::Status::interrupted)
+      rep.missing.push_back(oc.index);
   nlohmann::json s =
       ensemble_summary(prepared.experiment, out, g.realisations, 1, 1, outcomes, longest);
   s["shard"] = nullptr;

@@ -543,6 +543,48 @@ nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std
       {"per_realisation", rows}};
 }
 
+std::vector<RealisationOutcome> outcomes_on_disk(const std::string& dir, std::int64_t n,
+                                                 const std::map<std::int64_t, std::string>& failures,
+                                                 const std::string& missing) {
+  std::vector<RealisationOutcome> outcomes;
+  for (std::int64_t k = 0; k < n; ++k) {
+    RealisationOutcome oc;
+    oc.index = k;
+    const std::string state = (fs::path(realisation_dir(dir, k)) / "state.h5").string();
+    if (fs::exists(state)) {
+      const ParticleState h = read_state_header(state);
+      oc.status =
+          h.is_static ? RealisationOutcome::Status::done : RealisationOutcome::Status::not_static;
+      oc.message = h.message;
+    } else {
+      const auto f = failures.find(k);
+      oc.status = f != failures.end() ? RealisationOutcome::Status::failed
+                                      : RealisationOutcome::Status::interrupted;
+      oc.message = f != failures.end() ? f->second : missing;
+    }
+    outcomes.push_back(std::move(oc));
+  }
+  return outcomes;
+}
+
+EnsembleReport summarise_ensemble(const EnsembleOptions& o) {
+  const PreparedEnsemble prepared = prepare_ensemble(o);
+  EnsembleReport rep;
+  rep.outcomes = outcomes_on_disk(o.out, prepared.realisations, {}, "not finished");
+  for (const auto& oc : rep.outcomes) {
+    rep.done += oc.status == RealisationOutcome::Status::done;
+    rep.not_static += oc.status == RealisationOutcome::Status::not_static;
+    rep.interrupted += oc.status == RealisationOutcome::Status::interrupted;
+  }
+  rep.summary_path = (fs::path(o.out) / "summary.json").string();
+  nlohmann::json s =
+      ensemble_summary(prepared.experiment, o.out, prepared.realisations, 1, 1, rep.outcomes, 0);
+  s["shard"] = nullptr;
+  s["run_wall_seconds_definition"] = "nothing run: summarised from the states on disk";
+  write_text_atomically(rep.summary_path, s.dump(1) + "\n");
+  return rep;
+}
+
 std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shards) {
   if (shards < 1 || shard < 1 || shard > shards)
     throw std::invalid_argument("shard " + std::to_string(shard) + "/" + std::to_string(shards) +

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,19 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& options);
 nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std::int64_t n,
                                 int shard, int shards,
                                 const std::vector<RealisationOutcome>& outcomes, double run_wall);
+
+// Realisations 0 .. n-1 as `dir` holds them: done or not static from each state.h5's
+// header; where there is none, failed with the message `failures` has for it, else
+// interrupted with `missing` as its message (not finished: never run, running, or stopped).
+std::vector<RealisationOutcome> outcomes_on_disk(const std::string& dir, std::int64_t n,
+                                                 const std::map<std::int64_t, std::string>& failures,
+                                                 const std::string& missing);
+
+// The ensemble as DIR holds it, nothing run: DIR/summary.json rewritten from the finished
+// realisations' states (the unfinished ones counted as interrupted), so that an ensemble
+// can be analysed while its realisations still run (`forceline pipeline --no-run`). DIR
+// must hold the options' experiment (prepare_ensemble).
+EnsembleReport summarise_ensemble(const EnsembleOptions& options);
 
 // An ensemble folder belongs to one experiment: creates DIR and, when it is absent,
 // DIR/experiment.json from `e` (exclusively: processes starting at once cannot each write

@@ -138,3 +138,38 @@ TEST_CASE("pipeline: a bad experiment is rejected before anything is written") {
   CHECK(text.find("/deposition/diameter") != std::string::npos);
   CHECK(!fs::exists(dir + "/out"));
 }
+
+TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinished ensemble") {
+  // what a user does while the shards of a long ensemble still run: shard 1 of 2 has
+  // finished realisation 0, realisation 1 has not started
+  const std::string dir = test::scratch("pipeline_no_run");
+  const std::string exp = test::write_json(dir + "/exp.json", tiny_bumpy_silo());
+  const std::string out = dir + "/out";
+  const std::string none = dir + "/none.log";  // no ensemble in DIR yet: refused, nothing made
+  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"},
+                                    none)) == 1);
+  CHECK(test::read_text(none).find("no ensemble to resume") != std::string::npos);
+  CHECK(!fs::exists(out));
+  REQUIRE(test::wait_exit(test::spawn({"run", exp, "--out", out, "--realisations", "2",
+                                       "--shard", "1/2", "--threads", "1"},
+                                      dir + "/shard.log")) == 0);
+  const std::string log = dir + "/no_run.log";
+  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures",
+                                     "--bin", "1"},
+                                    log)) == 3);  // 3: a realisation left out
+  const std::string text = test::read_text(log);
+  INFO(text);
+  CHECK(text.find("not run (--no-run): 1 static, 0 not static, 1 not finished") !=
+        std::string::npos);
+  CHECK(!fs::exists(out + "/realisation_00001/state.h5"));  // nothing was run
+  const json s = json::parse(test::read_text(out + "/pipeline_summary.json"));
+  CHECK(s["realisations_analysed"] == 1);
+  CHECK(s["realisations_not_finished"] == 1);
+  CHECK(s["dem_weight_balance_worst"].get<double>() < 1e-10);  // analysed as usual
+  const json run = json::parse(test::read_text(out + "/summary.json"));
+  CHECK(run["static"] == 1);
+  CHECK(run["interrupted"] == json::array({1}));
+  CHECK(run["per_realisation"][0]["particles"].get<int>() > 0);  // read from its state
+  CHECK(test::read_text(out + "/summary.md").find("1 not finished, left out") !=
+        std::string::npos);
+}
