@@ -446,11 +446,22 @@ int run_pipeline(const PipelineOptions& o) {
   eo.stop = o.stop;
   eo.resume = !o.run;  // --no-run: DIR must already hold the ensemble
   int not_finished = 0;  // --no-run: realisations without a state yet, left out
+  const auto report_failures = [](const ensemble::EnsembleReport& rep) {
+    for (const auto& oc : rep.outcomes)
+      if (oc.status == ensemble::RealisationOutcome::Status::failed)
+        std::fprintf(stderr, "pipeline: realisation %lld failed: %s\n",
+                     static_cast<long long>(oc.index), oc.message.c_str());
+    if (rep.failed > 0)
+      std::fprintf(stderr, "pipeline: stopped after the run (%d realisations failed)\n", rep.failed);
+    return rep.failed > 0;
+  };
   if (!o.run) {
     const auto rep = ensemble::summarise_ensemble(eo);
     not_finished = rep.interrupted;
-    std::printf("pipeline: [run] not run (--no-run): %d static, %d not static, %d not finished\n",
-                rep.done, rep.not_static, rep.interrupted);
+    std::printf(
+        "pipeline: [run] not run (--no-run): %d static, %d not static, %d not finished, %d failed\n",
+        rep.done, rep.not_static, rep.interrupted, rep.failed);
+    if (report_failures(rep)) return 1;
   } else {
     const auto rep = ensemble::run_ensemble(eo);
     std::printf(
@@ -460,14 +471,7 @@ int run_pipeline(const PipelineOptions& o) {
       std::fprintf(stderr, "pipeline: interrupted; rerun the same command to continue\n");
       return 130;
     }
-    for (const auto& oc : rep.outcomes)
-      if (oc.status == ensemble::RealisationOutcome::Status::failed)
-        std::fprintf(stderr, "pipeline: realisation %lld failed: %s\n",
-                     static_cast<long long>(oc.index), oc.message.c_str());
-    if (rep.failed > 0) {
-      std::fprintf(stderr, "pipeline: stopped after the run (%d realisations failed)\n", rep.failed);
-      return 1;
-    }
+    if (report_failures(rep)) return 1;
   }
   std::vector<std::string> states;
   int not_static = 0;

@@ -571,7 +571,18 @@ EnsembleReport summarise_ensemble(const EnsembleOptions& o) {
   const PreparedEnsemble prepared = prepare_ensemble(o);
   EnsembleReport rep;
   rep.outcomes = outcomes_on_disk(o.out, prepared.realisations, {}, "not finished");
-  for (const auto& oc : rep.outcomes) {
+  for (auto& oc : rep.outcomes) {
+    // as run_ensemble: a state of another experiment or realisation is reported, not used
+    if (oc.status == RealisationOutcome::Status::done ||
+        oc.status == RealisationOutcome::Status::not_static) {
+      const std::string path = (fs::path(realisation_dir(o.out, oc.index)) / "state.h5").string();
+      const Provenance p = read_state_header(path).provenance;
+      if (p.experiment != prepared.experiment.source || p.realisation != oc.index) {
+        oc.status = RealisationOutcome::Status::failed;
+        oc.message = path + ": belongs to another experiment or realisation; left untouched";
+      }
+    }
+    rep.failed += oc.status == RealisationOutcome::Status::failed;
     rep.done += oc.status == RealisationOutcome::Status::done;
     rep.not_static += oc.status == RealisationOutcome::Status::not_static;
     rep.interrupted += oc.status == RealisationOutcome::Status::interrupted;

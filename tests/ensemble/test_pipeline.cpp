@@ -159,7 +159,7 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
                                     log)) == 3);  // 3: a realisation left out
   const std::string text = test::read_text(log);
   INFO(text);
-  CHECK(text.find("not run (--no-run): 1 static, 0 not static, 1 not finished") !=
+  CHECK(text.find("not run (--no-run): 1 static, 0 not static, 1 not finished, 0 failed") !=
         std::string::npos);
   CHECK(!fs::exists(out + "/realisation_00001/state.h5"));  // nothing was run
   const json s = json::parse(test::read_text(out + "/pipeline_summary.json"));
@@ -172,4 +172,15 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   CHECK(run["per_realisation"][0]["particles"].get<int>() > 0);  // read from its state
   CHECK(test::read_text(out + "/summary.md").find("1 not finished, left out") !=
         std::string::npos);
+
+  // a state that is not this realisation's (copied in by hand) is reported, not analysed
+  fs::create_directories(out + "/realisation_00001");
+  fs::copy_file(out + "/realisation_00000/state.h5", out + "/realisation_00001/state.h5");
+  const std::string stray = dir + "/stray.log";
+  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"},
+                                    stray)) == 1);
+  const std::string stray_text = test::read_text(stray);
+  INFO(stray_text);
+  CHECK(stray_text.find("realisation_00001/state.h5: belongs to another experiment or "
+                        "realisation") != std::string::npos);
 }
