@@ -158,6 +158,30 @@ void NeighborList::build(const CellGrid& grid, const NeighborInput& in,
   partition(threads);
 }
 
+NeighborRows::Defect NeighborRows::check() const {
+  const auto str = [](auto v) { return std::to_string(v); };
+  if (offsets.empty())
+    return j.empty() ? Defect{} : Defect{"offsets", "missing while the pair list is not empty"};
+  if (offsets.front() != 0 || static_cast<std::size_t>(offsets.back()) != j.size())
+    return {"offsets", "the offsets do not span the pair list"};
+  const std::size_t n = rows();
+  for (std::size_t i = 0; i < n; ++i)
+    if (offsets[i + 1] < offsets[i]) return {"offsets", "the offsets decrease at row " + str(i)};
+  if (s0.size() != j.size() || s1.size() != j.size() || s2.size() != j.size())
+    return {"s0", "shear history and pair list of different lengths"};
+  // the offsets span j and do not decrease, so the rows cover every pair once
+  for (std::size_t i = 0; i < n; ++i)
+    for (auto k = static_cast<std::size_t>(offsets[i]); k < static_cast<std::size_t>(offsets[i + 1]);
+         ++k) {
+      if (j[k] < 0 || static_cast<std::size_t>(j[k]) >= n)
+        return {"j", "pair " + str(k) + " refers to row " + str(j[k]) + " of " + str(n)};
+      if (static_cast<std::size_t>(j[k]) <= i)
+        return {"j", "pair " + str(k) + " of row " + str(i) + " refers to row " + str(j[k]) +
+                         ", not to one after it (a half list)"};
+    }
+  return {};
+}
+
 void NeighborRows::mark_images(const NeighborInput& in) {
   image.resize(pairs());
   for (std::size_t i = 0; i < rows(); ++i)

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/box.hpp"
@@ -45,6 +46,18 @@ struct NeighborRows {
 
   std::size_t rows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
   std::size_t pairs() const { return j.size(); }
+
+  // What the force loop and the threads' ownership of the forces rely on, checked on rows
+  // from outside (a checkpoint): offsets that span the pairs and do not decrease, one shear
+  // history per pair, every partner inside the list and after its row (a half list; a
+  // grain paired with itself would divide by a zero distance). The first problem found, or
+  // an empty message; `dataset` names the array at fault ("offsets", "j" or "s0").
+  struct Defect {
+    const char* dataset = "";
+    std::string message;
+    explicit operator bool() const { return !message.empty(); }
+  };
+  Defect check() const;
 };
 
 struct NeighborInput {

@@ -96,25 +96,9 @@ Simulation::Simulation(SimulationConfig config, Particles particles, const Dynam
   for (const std::int32_t k : s.prev_index)
     if (k < -1 || (k >= 0 && static_cast<std::size_t>(k) >= s.rows.rows()))
       throw std::invalid_argument("checkpoint previous index past the neighbour list");
-  // a half list in compressed rows: each partner after its row, in range
-  const NeighborRows& r = s.rows;
-  if (!r.offsets.empty() && (r.offsets.front() != 0 ||
-                             static_cast<std::size_t>(r.offsets.back()) != r.j.size()))
-    throw std::invalid_argument("checkpoint neighbour offsets do not span the pair list");
-  if (r.s0.size() != r.j.size() || r.s1.size() != r.j.size() || r.s2.size() != r.j.size())
-    throw std::invalid_argument("checkpoint shear history and pair list of different lengths");
-  for (std::size_t i = 0; i < r.rows(); ++i)
-    if (r.offsets[i + 1] < r.offsets[i])
-      throw std::invalid_argument("checkpoint neighbour offsets decrease at row " +
-                                  std::to_string(i));
-  for (std::size_t i = 0; i < r.rows(); ++i)
-    for (auto k = static_cast<std::size_t>(r.offsets[i]);
-         k < static_cast<std::size_t>(r.offsets[i + 1]); ++k)
-      if (r.j[k] <= static_cast<std::int32_t>(i) ||
-          static_cast<std::size_t>(r.j[k]) >= r.rows())
-        throw std::invalid_argument("checkpoint neighbour pair " + std::to_string(k) +
-                                    " of row " + std::to_string(i) +
-                                    " does not refer to a later row of the list");
+  if (const auto defect = s.rows.check())
+    throw std::invalid_argument("checkpoint neighbour list (" + std::string(defect.dataset) +
+                                "): " + defect.message);
   nlist_.restore(s.rows, cfg_.threads,
                  NeighborInput{&cfg_.box, p_.x, p_.y, p_.z, p_.radius, p_.flags, cfg_.skin},
                  stale);

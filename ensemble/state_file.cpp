@@ -657,31 +657,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     // the list must be a well-formed compressed row structure over the particles it was
     // built for, so that a damaged file cannot make the engine read out of bounds
     const std::size_t rows = r.rows();
-    if (!r.offsets.empty()) {
-      if (r.offsets.front() != 0 || static_cast<std::size_t>(r.offsets.back()) != r.j.size())
-        bad(g.where("offsets"), "does not span the pair list");
-      for (std::size_t i = 0; i < rows; ++i)
-        if (r.offsets[i + 1] < r.offsets[i])
-          bad(g.where("offsets"), "not non-decreasing at row " + std::to_string(i));
-    } else if (!r.j.empty()) {
-      bad(g.where("offsets"), "missing while the pair list is not empty");
-    }
-    for (std::size_t k = 0; k < r.j.size(); ++k)
-      if (r.j[k] < 0 || static_cast<std::size_t>(r.j[k]) >= rows)
-        bad(g.where("j"), "pair " + std::to_string(k) + " refers to row " + std::to_string(r.j[k]) +
-                              " of " + std::to_string(rows));
-    // a half list: each pair in the row of its lower index, so a partner comes after its row
-    // (the threads' ownership of the forces and the force loop rely on it; a pair of a grain
-    // with itself would divide by a zero distance)
-    for (std::size_t i = 0; i + 1 < r.offsets.size(); ++i)
-      for (auto k = static_cast<std::size_t>(r.offsets[i]);
-           k < static_cast<std::size_t>(r.offsets[i + 1]); ++k)
-        if (static_cast<std::size_t>(r.j[k]) <= i)
-          bad(g.where("j"), "pair " + std::to_string(k) + " of row " + std::to_string(i) +
-                                " refers to row " + std::to_string(r.j[k]) +
-                                ", not to one after it (a half list)");
-    if (r.s0.size() != r.j.size() || r.s1.size() != r.j.size() || r.s2.size() != r.j.size())
-      bad(g.where(""), "shear history and pair list of different lengths");
+    if (const auto defect = r.check()) bad(g.where(defect.dataset), defect.message);
     for (const auto& ref : d.reference)
       if (ref.size() != rows && !(ref.empty() && rows == 0))
         bad(g.where("reference_x"), "reference positions do not match the neighbour rows");

@@ -112,7 +112,7 @@ TEST_CASE("a state whose neighbour list is not a half list over its rows is refu
   REQUIRE(good.rows.pairs() > 10);
   std::size_t first = 0;  // the first row with a pair
   while (good.rows.offsets[first + 1] == good.rows.offsets[first]) ++first;
-  const auto refused = [&](const core::DynamicState& s, const char* what) {
+  const auto refused = [&](const core::DynamicState& s, const std::string& what) {
     std::string msg;
     try {
       core::Simulation b(w.cfg, a.particles(), s);
@@ -125,17 +125,17 @@ TEST_CASE("a state whose neighbour list is not a half list over its rows is refu
   core::Simulation ok(w.cfg, a.particles(), good);  // the untouched state is accepted
   auto s = good;
   s.rows.j[static_cast<std::size_t>(s.rows.offsets[first])] = static_cast<std::int32_t>(first);
-  refused(s, "does not refer to a later row");  // a grain paired with itself
+  refused(s, "not to one after it (a half list)");  // a grain paired with itself
   s = good;
   s.rows.j.back() = static_cast<std::int32_t>(s.rows.rows());
-  refused(s, "does not refer to a later row");  // past the list
+  refused(s, "refers to row " + std::to_string(s.rows.rows()) + " of ");  // past the list
   s = good;
   s.rows.offsets.back() -= 1;
-  refused(s, "do not span the pair list");
+  refused(s, "offsets do not span the pair list");
   s = good;
   s.rows.offsets[first + 1] = s.rows.offsets.back() + 0;  // row `first` swallows the rest
   s.rows.offsets[first + 2] = 0;
-  refused(s, "decrease at row");
+  refused(s, "offsets decrease at row " + std::to_string(first + 1));
   s = good;
   s.rows.s1.pop_back();
   refused(s, "shear history and pair list of different lengths");
