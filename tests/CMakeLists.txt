@@ -20,6 +20,14 @@ forceline_test_suite(test_closure closure forceline::closure)
 # the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 # and counts the HDF5 objects left open after each damaged input (libhdf5 directly)
 forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure hdf5::hdf5)
+# a ctest entry whose name matches no test case fails (tests/doctest_main.cpp) rather than
+# passing with nothing run; the message is printed only on that failure
+if(TARGET test_core)
+  add_test(NAME doctest_unmatched_name_fails
+           COMMAND test_core "--test-case=no test case has this name")
+  set_tests_properties(doctest_unmatched_name_fails PROPERTIES
+                       PASS_REGULAR_EXPRESSION "no test case matches the --test-case filter")
+endif()
 # the AVX-512 pair loop shares no linker symbol with the generic code
 if(FORCELINE_HAS_AVX512_KERNEL)
   add_test(NAME kernel_isa_isolation

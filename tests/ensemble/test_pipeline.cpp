@@ -47,7 +47,7 @@ bool is_png(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure; a rerun redoes nothing") {
+TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, and a rerun redoes nothing") {
   const std::string dir = test::scratch("pipeline");
   const std::string exp = test::write_json(dir + "/exp.json", tiny_bumpy_silo());
   const std::string out = dir + "/out";
