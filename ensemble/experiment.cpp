@@ -391,8 +391,30 @@ bool RealisationRunner::check() {
       g.below_since = -1;
     }
   }
-  if (insertion_done && !g.lifting && last_ke_ < e_.static_threshold && mobile > 0) {
+  // At rest while grains still to be inserted wait for the deposition region to drain: the
+  // grains in it are at rest too (the heap has grown into the region), so nothing will
+  // drain it and the run would idle to max_time. Timed with the static window, then ended
+  // as not static (the region scan only runs while the energy is below the threshold).
+  const bool at_rest = !g.lifting && last_ke_ < e_.static_threshold && mobile > 0;
+  const bool stalled = !insertion_done && at_rest && dep_.region_occupied(sim_);
+  if ((insertion_done && at_rest) || stalled) {
     if (g.below_since < 0) g.below_since = t;
+    if (t - g.below_since >= e_.static_window - 1e-12 && stalled) {
+      g.finished = true;
+      g.is_static = false;
+      std::ostringstream m;
+      m << "deposition stalled at t = " << t << ": " << dep_.inserted() << " of "
+        << e_.deposition.count << " grains inserted, the last fill at t = "
+        << dep_.last_insert_time() << ", and for " << e_.static_window
+        << " time units every grain at rest (KE per particle " << last_ke_ << " below "
+        << e_.static_threshold
+        << ") with some in the deposition region, which must drain before the next fill: the "
+           "heap has reached the region (raise the region, lower deposition.count or widen "
+           "the container): stored as NOT static"
+        << fallen_note(g);
+      g.message = m.str();
+      return true;
+    }
     if (t - g.below_since >= e_.static_window - 1e-12) {
       if (g.stage < static_cast<int>(e_.lifts.size())) {
         const auto& lift = e_.lifts[static_cast<std::size_t>(g.stage)];

@@ -346,6 +346,31 @@ TEST_CASE("a pile pours until the retained count levels off, never before level_
   CHECK(r.retained + r.removed == r.inserted);
 }
 
+TEST_CASE("a deposition region the heap has grown into ends the run as stalled, not at max_time") {
+  // The tiny pile's region lowered onto the base: the first fill's grains come to rest
+  // inside it, so the region never drains and no second fill comes. Every grain at rest for
+  // a static window with grains still to insert is reported as a stall and stored as not
+  // static, long before the time limit.
+  auto j = tiny_pile();
+  j["deposition"]["region"]["z"] = {0.3, 10};
+  j["deposition"]["count"] = 5000;
+  j["stop"]["max_time"] = 400;
+  const auto e = ensemble::read_experiment(j, "tiny.json");
+  ensemble::RealisationRunner run(e, 0);
+  const auto r = run.run();
+  MESSAGE(r.message);
+  CHECK_FALSE(r.is_static);
+  CHECK(r.time < 100);  // the fill settles in a few tens of time units
+  CHECK(r.inserted > 0);
+  CHECK(r.inserted < 5000);
+  CHECK(run.depositor().fills() == 1);
+  CHECK(run.depositor().region_occupied(run.simulation()));
+  CHECK(r.ke_per_particle < e.static_threshold);
+  CHECK(r.message.find("deposition stalled at t = ") == 0);
+  CHECK(r.message.find(std::to_string(r.inserted) + " of 5000 grains inserted") !=
+        std::string::npos);
+}
+
 TEST_CASE("a grain spinning about its contact normal holds the total-energy stop open, not the "
           "translational one") {
   // One grain dropped onto a flat frictional floor, then set spinning about the vertical:
