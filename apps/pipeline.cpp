@@ -739,12 +739,19 @@ int run_pipeline(const PipelineOptions& o) {
      << ensemble::code_version() << ". Units: d_p, m_p g, stresses m_p g / d_p^2"
      << (e.planar ? " per unit thickness d_p" : "") << ".\n\n";
   md << "| quantity | value |\n|---|---|\n";
-  md << "| static realisations analysed | " << states.size()
-     << (not_static ? " (" + std::to_string(not_static) + " not static, left out)" : "")
-     << (not_finished ? " (" + std::to_string(not_finished) +
-                            " not finished, left out: `--no-run`, the ensemble still incomplete)"
-                      : "")
-     << " |\n";
+  {
+    // one parenthesis naming whatever was left out
+    std::vector<std::string> left_out;
+    if (not_static) left_out.push_back(std::to_string(not_static) + " not static");
+    if (not_finished) left_out.push_back(std::to_string(not_finished) + " not finished");
+    md << "| static realisations analysed | " << states.size();
+    for (std::size_t k = 0; k < left_out.size(); ++k)
+      md << (k == 0 ? " (" : " and ") << left_out[k];
+    if (!left_out.empty())
+      md << ", left out" << (not_finished ? ": `--no-run`, the ensemble still incomplete" : "")
+         << ")";
+    md << " |\n";
+  }
   md << "| grains per realisation (mean) | " << fixed(mean_se(particles).first, 0) << " |\n";
   md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(phi), 4) << " |\n";
   md << "| coordination number | " << pm(mean_se(z)) << " |\n";
