@@ -28,7 +28,7 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
   --bin B             analysis bin size, d_p (default 2)
   --walks N           Monte-Carlo walks per start particle (default 20)
   --seed S            seed of the walks (default 1)
-  --allow-not-static  analyse states that reached the time limit too
+  --allow-not-static  analyse the not static states too (time limit, stalled deposition)
   --no-figures        skip the plotting script (python3 with matplotlib and h5py)
   --no-run            run no realisation: analyse those DIR holds finished (while the
                       others still run, e.g. as shards); DIR/summary.json is rewritten

@@ -36,8 +36,9 @@ bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
   --log                        log lines instead of the live display even on a terminal
 
 Ctrl-C or SIGTERM writes a checkpoint of every running realisation and exits (a second one
-kills at once). Exit status: 0 all static; 3 some reached the time limit (stored as not
-static); 1 some failed (named on stderr); 130/143 interrupted.
+kills at once). Exit status: 0 all static; 3 some reached the time limit or their
+deposition stalled (stored as not static); 1 some failed (named on stderr); 130/143
+interrupted.
 )";
 
 }  // namespace
