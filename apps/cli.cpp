@@ -31,6 +31,39 @@ std::int64_t parse_integer(const std::string& option, const std::string& value, 
   return i;
 }
 
+const std::string& ArgCursor::value() {
+  if (next_ >= args_.size()) throw std::invalid_argument("option " + arg() + " needs a value");
+  return args_[next_++];
+}
+
+std::int64_t ArgCursor::integer(std::int64_t lo, std::int64_t hi) {
+  const std::string& name = arg();
+  const std::string& text = value();
+  const std::int64_t i = parse_integer(name, text, std::numeric_limits<std::int64_t>::min(),
+                                       std::numeric_limits<std::int64_t>::max());
+  if (i < lo || i > hi)
+    throw std::invalid_argument(name + (i < lo ? " must be >= " + std::to_string(lo)
+                                               : " must be <= " + std::to_string(hi)) +
+                                " (got '" + text + "')");
+  return i;
+}
+
+void ArgCursor::single(std::string& slot, const std::string& what) const {
+  if (!slot.empty())
+    throw std::invalid_argument("more than one " + what + " given ('" + slot + "' and '" + arg() +
+                                "')");
+  slot = arg();
+}
+
+void ArgCursor::unknown() const {
+  throw std::invalid_argument("unknown option '" + arg() + "' (see forceline " + verb_ +
+                              " --help)");
+}
+
+std::invalid_argument ArgCursor::missing(const std::string& what) const {
+  return std::invalid_argument("missing " + what + " (see forceline " + verb_ + " --help)");
+}
+
 namespace {
 std::atomic<bool> g_stop{false};
 volatile std::sig_atomic_t g_signal = 0;

@@ -48,45 +48,38 @@ struct Options {
 
 Options parse(const Args& args) {
   Options o;
-  for (std::size_t k = 0; k < args.size(); ++k) {
-    const std::string& a = args[k];
-    auto value = [&]() -> const std::string& {
-      if (k + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
-      return args[++k];
-    };
-    if (a == "--help" || a == "-h") {
+  ArgCursor c(args, "advance");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       std::exit(0);
-    } else if (a == "--steps") {
-      o.steps = parse_integer(a, value(), 0, std::numeric_limits<std::int64_t>::max());
-    } else if (a == "--in") {
-      o.in = value();
-    } else if (a == "--out") {
-      o.out = value();
-    } else if (a == "--contacts") {
-      o.contacts = value();
-    } else if (a == "--lammps-input") {
-      o.lammps_input = value();
-    } else if (a == "--threads") {
-      o.threads = static_cast<int>(parse_integer(a, value(), 1));
-    } else if (a == "--frozen-types") {
+    } else if (c.is("--steps")) {
+      o.steps = c.integer(0, std::numeric_limits<std::int64_t>::max());
+    } else if (c.is("--in")) {
+      o.in = c.value();
+    } else if (c.is("--out")) {
+      o.out = c.value();
+    } else if (c.is("--contacts")) {
+      o.contacts = c.value();
+    } else if (c.is("--lammps-input")) {
+      o.lammps_input = c.value();
+    } else if (c.is("--threads")) {
+      o.threads = static_cast<int>(c.integer(1));
+    } else if (c.is("--frozen-types")) {
       o.frozen_given = true;
-      std::string v = value();
+      const std::string v = c.value();
       for (std::size_t p = 0; p < v.size();) {
         const std::size_t q = v.find(',', p);
-        o.frozen_types.push_back(static_cast<int>(parse_integer(a, v.substr(p, q - p))));
+        o.frozen_types.push_back(static_cast<int>(parse_integer(c.arg(), v.substr(p, q - p))));
         p = q == std::string::npos ? v.size() : q + 1;
       }
-    } else if (!a.empty() && a[0] == '-') {
-      throw std::invalid_argument("unknown option " + a + " (see forceline advance --help)");
-    } else if (o.config.empty()) {
-      o.config = a;
+    } else if (c.positional()) {
+      c.single(o.config, "CONFIG.json");
     } else {
-      throw std::invalid_argument("unexpected argument " + a);
+      c.unknown();
     }
   }
-  if (o.config.empty())
-    throw std::invalid_argument("missing CONFIG.json (see forceline advance --help)");
+  if (o.config.empty()) throw c.missing("CONFIG.json");
   return o;
 }
 

@@ -40,51 +40,44 @@ int verb_analyse(const Args& args) {
   std::vector<std::string> dirs;
   std::string out;
   ensemble::reducers::AnalysisOptions opt;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + args[a] + " needs a value");
-      return args[++a];
-    };
-    const std::string& s = args[a];
+  ArgCursor c(args, "analyse");
+  while (c.next()) {
     auto force = [&](const std::string& v) {
       if (v == "total") return ensemble::reducers::ForceChoice::total;
       if (v == "normal") return ensemble::reducers::ForceChoice::normal;
-      throw std::invalid_argument(s + ": expected 'total' or 'normal', got '" + v + "'");
+      throw std::invalid_argument(c.arg() + ": expected 'total' or 'normal', got '" + v + "'");
     };
-    if (s == "--help" || s == "-h") {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--bin") {
-      opt.bin = parse_number(s, value());
+    } else if (c.is("--out")) {
+      out = c.value();
+    } else if (c.is("--bin")) {
+      opt.bin = c.number();
       if (!(opt.bin > 0)) throw std::invalid_argument("--bin must be > 0");
-    } else if (s == "--walks") {
-      opt.walks_per_start = static_cast<int>(parse_integer(s, value()));
-      if (opt.walks_per_start < 2)
-        throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
-    } else if (s == "--seed") {
-      opt.seed = static_cast<std::uint64_t>(
-          parse_integer(s, value(), 0, std::numeric_limits<std::int64_t>::max()));
-    } else if (s == "--walk-force") {
-      opt.network.walk_force = force(value());
-    } else if (s == "--line-force") {
-      opt.network.line_force = force(value());
-    } else if (s == "--allow-not-static") {
+    } else if (c.is("--walks")) {
+      opt.walks_per_start = static_cast<int>(c.integer(2));  // the diffusivity needs a spread
+    } else if (c.is("--seed")) {
+      opt.seed = static_cast<std::uint64_t>(c.integer(0, kMaxSeed));
+    } else if (c.is("--walk-force")) {
+      opt.network.walk_force = force(c.value());
+    } else if (c.is("--line-force")) {
+      opt.network.line_force = force(c.value());
+    } else if (c.is("--allow-not-static")) {
       opt.allow_not_static = true;
-    } else if (s == "--no-flow") {
+    } else if (c.is("--no-flow")) {
       opt.flow = false;
-    } else if (s == "--dense") {
-      opt.dense = std::stod(value());
+    } else if (c.is("--dense")) {
+      opt.dense = c.number();
       if (!(opt.dense > 0 && opt.dense < 1))
         throw std::invalid_argument("--dense must be in (0, 1)");
-    } else if (!s.empty() && s[0] == '-') {
-      throw std::invalid_argument("unknown option " + s + " (see forceline analyse --help)");
+    } else if (c.positional()) {
+      dirs.push_back(c.arg());
     } else {
-      dirs.push_back(s);
+      c.unknown();
     }
   }
-  if (dirs.empty()) throw std::invalid_argument("missing DIR (see forceline analyse --help)");
+  if (dirs.empty()) throw c.missing("DIR");
   if (out.empty() && dirs.size() > 1)
     throw std::invalid_argument("several folders: say where the analysis goes with --out FILE.h5");
   const auto g = ensemble::gather_states(dirs);

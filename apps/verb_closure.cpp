@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/cli.hpp"
 #include "closure/comparison.hpp"
 #include "closure/config.hpp"
 #include "closure/output.hpp"
@@ -39,21 +40,19 @@ void usage() {
 
 int verb_closure(const Args& args) {
   std::string config_path, out_dir = ".", compare_path;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
+  ArgCursor c(args, "closure");
+  while (c.next()) {
+    if (c.help()) {
       usage();
       return 0;
-    }
-    if (a == "--out" || a == "--compare") {
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-      (a == "--out" ? out_dir : compare_path) = args[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      throw std::invalid_argument("unknown option '" + a + "' (see forceline closure --help)");
-    } else if (config_path.empty()) {
-      config_path = a;
+    } else if (c.is("--out")) {
+      out_dir = c.value();
+    } else if (c.is("--compare")) {
+      compare_path = c.value();
+    } else if (c.positional()) {
+      c.single(config_path, "CLOSURE.json");
     } else {
-      throw std::invalid_argument("more than one CLOSURE.json given ('" + a + "')");
+      c.unknown();
     }
   }
   if (config_path.empty()) {

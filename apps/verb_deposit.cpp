@@ -31,28 +31,24 @@ int verb_deposit(const Args& args) {
   std::string path, out;
   std::int64_t k = 0;
   int threads = 0;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + args[a] + " needs a value");
-      return args[++a];
-    };
-    if (args[a] == "--help" || args[a] == "-h") {
+  ArgCursor c(args, "deposit");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (args[a] == "--realisation") {
-      k = parse_integer("--realisation", value(), 0, std::numeric_limits<std::int64_t>::max());
-    } else if (args[a] == "--out") {
-      out = value();
-    } else if (args[a] == "--threads") {
-      threads = static_cast<int>(parse_integer("--threads", value(), 1));
-    } else if (args[a][0] == '-') {
-      throw std::invalid_argument("unknown option " + args[a]);
+    } else if (c.is("--realisation")) {
+      k = c.integer(0, std::numeric_limits<std::int64_t>::max());
+    } else if (c.is("--out")) {
+      out = c.value();
+    } else if (c.is("--threads")) {
+      threads = static_cast<int>(c.integer(1));
+    } else if (c.positional()) {
+      c.single(path, "EXPERIMENT.json");
     } else {
-      path = args[a];
+      c.unknown();
     }
   }
-  if (path.empty())
-    throw std::invalid_argument("missing EXPERIMENT.json (see forceline deposit --help)");
+  if (path.empty()) throw c.missing("EXPERIMENT.json");
   ensemble::Experiment e = ensemble::read_experiment(path);
   if (threads > 0) e.model.threads = threads;
   ensemble::RealisationRunner runner(e, k);

@@ -61,58 +61,49 @@ int verb_import_lammps(const Args& args) {
   std::string atoms, contacts, out, script_path, experiment_path;
   ensemble::LammpsImportOptions opt;
   std::optional<std::int64_t> realisation;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + args[a] + " needs a value");
-      return args[++a];
-    };
-    const std::string& s = args[a];
-    if (s == "--help" || s == "-h") {
+  ArgCursor c(args, "import-lammps");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--lammps-input") {
-      script_path = value();
-    } else if (s == "--experiment") {
-      experiment_path = value();
-    } else if (s == "--frozen-types") {
+    } else if (c.is("--out")) {
+      out = c.value();
+    } else if (c.is("--lammps-input")) {
+      script_path = c.value();
+    } else if (c.is("--experiment")) {
+      experiment_path = c.value();
+    } else if (c.is("--frozen-types")) {
       // "2 3" or "2,3"
-      while (a + 1 < args.size() && is_integer(args[a + 1])) {
-        const std::string& v = args[++a];
-        for (std::size_t p = 0; p <= v.size();) {
-          const std::size_t q = std::min(v.find(',', p), v.size());
-          opt.frozen_types.push_back(parse_type(v.substr(p, q - p)));
+      while (const std::string* v = c.take_if(is_integer)) {
+        for (std::size_t p = 0; p <= v->size();) {
+          const std::size_t q = std::min(v->find(',', p), v->size());
+          opt.frozen_types.push_back(parse_type(v->substr(p, q - p)));
           p = q + 1;
         }
       }
       if (opt.frozen_types.empty()) throw std::invalid_argument("--frozen-types needs atom types");
-    } else if (s == "--frozen-group") {
-      opt.frozen_group = value();
-    } else if (s == "--timestep") {
-      opt.timestep = parse_integer(s, value());
-    } else if (s == "--static-threshold") {
-      opt.static_threshold = parse_number(s, value());
+    } else if (c.is("--frozen-group")) {
+      opt.frozen_group = c.value();
+    } else if (c.is("--timestep")) {
+      opt.timestep = c.integer();
+    } else if (c.is("--static-threshold")) {
+      opt.static_threshold = c.number();
       if (!(*opt.static_threshold > 0))
         throw std::invalid_argument("--static-threshold must be > 0");
-    } else if (s == "--assume-static") {
+    } else if (c.is("--assume-static")) {
       opt.assume_static = true;
-    } else if (s == "--realisation") {
-      realisation = parse_integer(s, value());
-      if (*realisation < 0) throw std::invalid_argument("--realisation must be >= 0");
-    } else if (!s.empty() && s[0] == '-') {
-      throw std::invalid_argument("unknown option " + s + " (see forceline import-lammps --help)");
-    } else if (atoms.empty()) {
-      atoms = s;
-    } else if (contacts.empty()) {
-      contacts = s;
+    } else if (c.is("--realisation")) {
+      realisation = c.integer(0);
+    } else if (c.positional() && atoms.empty()) {
+      atoms = c.arg();
+    } else if (c.positional()) {
+      c.single(contacts, "CONTACTS file");
     } else {
-      throw std::invalid_argument("unexpected argument " + s);
+      c.unknown();
     }
   }
-  if (atoms.empty() || contacts.empty())
-    throw std::invalid_argument("missing ATOMS and CONTACTS (see forceline import-lammps --help)");
-  if (out.empty()) throw std::invalid_argument("missing --out STATE.h5");
+  if (atoms.empty() || contacts.empty()) throw c.missing("ATOMS and CONTACTS");
+  if (out.empty()) throw c.missing("--out STATE.h5");
 
   namespace fs = std::filesystem;
   // DIR/realisation_NNNNN/state.h5: an ensemble folder that `forceline analyse DIR` reads

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/measures.hpp"
@@ -83,30 +84,25 @@ LoopTotals read_loop_times(const std::string& path) {
 int verb_measure(const Args& args) {
   std::string dump, experiment, log;
   std::vector<int> frozen{2};
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + args[a] + " needs a value");
-      return args[++a];
-    };
-    if (args[a] == "--help" || args[a] == "-h") {
+  ArgCursor c(args, "measure");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (args[a] == "--experiment") {
-      experiment = value();
-    } else if (args[a] == "--frozen-types") {
-      frozen = parse_types(value());
-    } else if (args[a] == "--lammps-log") {
-      log = value();
-    } else if (args[a][0] == '-') {
-      throw std::invalid_argument("unknown option " + args[a]);
-    } else if (dump.empty()) {
-      dump = args[a];
+    } else if (c.is("--experiment")) {
+      experiment = c.value();
+    } else if (c.is("--frozen-types")) {
+      frozen = parse_types(c.value());
+    } else if (c.is("--lammps-log")) {
+      log = c.value();
+    } else if (c.positional()) {
+      c.single(dump, "DUMP");
     } else {
-      throw std::invalid_argument("one DUMP only (got '" + dump + "' and '" + args[a] + "')");
+      c.unknown();
     }
   }
-  if (dump.empty()) throw std::invalid_argument("missing DUMP (see forceline measure --help)");
-  if (experiment.empty()) throw std::invalid_argument("missing --experiment EXPERIMENT.json");
+  if (dump.empty()) throw c.missing("DUMP");
+  if (experiment.empty()) throw c.missing("--experiment EXPERIMENT.json");
   const ensemble::Experiment e = ensemble::read_experiment(experiment);
   std::int64_t step = 0;
   const bool state_file = is_hdf5(dump);

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_merge.hpp"
 
@@ -28,21 +29,20 @@ Exit status: 0 every realisation 0..N-1 present; 3 some missing (listed); 1 an e
 int verb_merge(const Args& args) {
   std::vector<std::string> dirs;
   std::string out;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    const std::string& s = args[a];
-    if (s == "--help" || s == "-h") {
+  ArgCursor c(args, "merge");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (s == "--out") {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option --out needs a value");
-      out = args[++a];
-    } else if (!s.empty() && s[0] == '-') {
-      throw std::invalid_argument("unknown option " + s + " (see forceline merge --help)");
+    } else if (c.is("--out")) {
+      out = c.value();
+    } else if (c.positional()) {
+      dirs.push_back(c.arg());
     } else {
-      dirs.push_back(s);
+      c.unknown();
     }
   }
-  if (dirs.empty()) throw std::invalid_argument("missing DIR (see forceline merge --help)");
+  if (dirs.empty()) throw c.missing("DIR");
   if (out.empty()) {
     if (dirs.size() > 1)
       throw std::invalid_argument("several folders: say where they go with --out DIR_MERGED");

@@ -40,50 +40,40 @@ Exit status: 0 done; 3 some realisations were not static or not finished (left o
 
 int verb_pipeline(const Args& args) {
   PipelineOptions o;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    const std::string& s = args[a];
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + s + " needs a value");
-      return args[++a];
-    };
-    if (s == "--help" || s == "-h") {
+  ArgCursor c(args, "pipeline");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (s == "--out") {
-      o.out = value();
-    } else if (s == "--realisations") {
-      o.realisations = parse_integer(s, value());
-      if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
-    } else if (s == "--threads") {
-      o.threads = static_cast<int>(parse_integer(s, value()));
-      if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
-    } else if (s == "--drift-form") {
-      o.drift_form = value();
-    } else if (s == "--bin") {
-      o.analysis.bin = parse_number(s, value());
+    } else if (c.is("--out")) {
+      o.out = c.value();
+    } else if (c.is("--realisations")) {
+      o.realisations = c.integer(1);
+    } else if (c.is("--threads")) {
+      o.threads = static_cast<int>(c.integer(1));
+    } else if (c.is("--drift-form")) {
+      o.drift_form = c.value();
+    } else if (c.is("--bin")) {
+      o.analysis.bin = c.number();
       if (!(o.analysis.bin > 0)) throw std::invalid_argument("--bin must be > 0");
-    } else if (s == "--walks") {
-      o.analysis.walks_per_start = static_cast<int>(parse_integer(s, value()));
-      if (o.analysis.walks_per_start < 2)
-        throw std::invalid_argument("--walks must be >= 2 (the diffusivity needs a spread)");
-    } else if (s == "--seed") {
-      o.analysis.seed = static_cast<std::uint64_t>(parse_integer(s, value()));
-    } else if (s == "--allow-not-static") {
+    } else if (c.is("--walks")) {
+      o.analysis.walks_per_start = static_cast<int>(c.integer(2));  // the diffusivity needs a spread
+    } else if (c.is("--seed")) {
+      o.analysis.seed = static_cast<std::uint64_t>(c.integer(0, kMaxSeed));
+    } else if (c.is("--allow-not-static")) {
       o.analysis.allow_not_static = true;
-    } else if (s == "--no-figures") {
+    } else if (c.is("--no-figures")) {
       o.figures = false;
-    } else if (s == "--no-run") {
+    } else if (c.is("--no-run")) {
       o.run = false;
-    } else if (!s.empty() && s[0] == '-') {
-      throw std::invalid_argument("unknown option '" + s + "' (see forceline pipeline --help)");
-    } else if (o.experiment.empty()) {
-      o.experiment = s;
+    } else if (c.positional()) {
+      c.single(o.experiment, "EXPERIMENT.json");
     } else {
-      throw std::invalid_argument("more than one EXPERIMENT.json given ('" + s + "')");
+      c.unknown();
     }
   }
-  if (o.experiment.empty()) throw std::invalid_argument("missing EXPERIMENT.json (see forceline pipeline --help)");
-  if (o.out.empty()) throw std::invalid_argument("missing --out DIR (see forceline pipeline --help)");
+  if (o.experiment.empty()) throw c.missing("EXPERIMENT.json");
+  if (o.out.empty()) throw c.missing("--out DIR");
   o.stop = install_interrupt_handler();
   const int code = run_pipeline(o);
   if (interrupt_signal() != 0) return 128 + interrupt_signal();

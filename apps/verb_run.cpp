@@ -45,57 +45,46 @@ interrupted.
 
 int verb_run(const Args& args) {
   ensemble::EnsembleOptions o;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    const std::string& opt = args[a];
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + opt + " needs a value");
-      return args[++a];
-    };
-    if (opt == "--help" || opt == "-h") {
+  ArgCursor c(args, "run");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (opt == "--out") {
-      o.out = value();
-    } else if (opt == "--realisations") {
-      o.realisations = parse_integer(opt, value());
-      if (o.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
-    } else if (opt == "--threads") {
-      o.threads = static_cast<int>(parse_integer(opt, value()));
-      if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
-    } else if (opt == "--threads-per-realisation") {
-      o.threads_per_realisation = static_cast<int>(parse_integer(opt, value()));
-      if (o.threads_per_realisation < 1)
-        throw std::invalid_argument("--threads-per-realisation must be >= 1");
-    } else if (opt == "--resume") {
+    } else if (c.is("--out")) {
+      o.out = c.value();
+    } else if (c.is("--realisations")) {
+      o.realisations = c.integer(1);
+    } else if (c.is("--threads")) {
+      o.threads = static_cast<int>(c.integer(1));
+    } else if (c.is("--threads-per-realisation")) {
+      o.threads_per_realisation = static_cast<int>(c.integer(1));
+    } else if (c.is("--resume")) {
       o.resume = true;
-    } else if (opt == "--restart-corrupt") {
+    } else if (c.is("--restart-corrupt")) {
       o.restart_corrupt = true;
-    } else if (opt == "--log") {
+    } else if (c.is("--log")) {
       o.progress_mode = 0;
-    } else if (opt == "--checkpoint-every") {
-      o.checkpoint_every = parse_number(opt, value());
+    } else if (c.is("--checkpoint-every")) {
+      o.checkpoint_every = c.number();
       if (!(o.checkpoint_every >= 0))
         throw std::invalid_argument("--checkpoint-every must be >= 0");
-    } else if (opt == "--checkpoint-wall") {
-      o.checkpoint_wall = parse_number(opt, value());
+    } else if (c.is("--checkpoint-wall")) {
+      o.checkpoint_wall = c.number();
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
-    } else if (opt == "--shard") {
-      const std::string v = value();
+    } else if (c.is("--shard")) {
+      const std::string v = c.value();
       const auto slash = v.find('/');
       if (slash == std::string::npos)
         throw std::invalid_argument("--shard: expected K/N, got '" + v + "'");
-      o.shard = static_cast<int>(parse_integer(opt, v.substr(0, slash)));
-      o.shards = static_cast<int>(parse_integer(opt, v.substr(slash + 1)));
-    } else if (!opt.empty() && opt[0] == '-') {
-      throw std::invalid_argument("unknown option '" + opt + "' (see forceline run --help)");
-    } else if (o.experiment.empty()) {
-      o.experiment = opt;
+      o.shard = static_cast<int>(parse_integer("--shard", v.substr(0, slash)));
+      o.shards = static_cast<int>(parse_integer("--shard", v.substr(slash + 1)));
+    } else if (c.positional()) {
+      c.single(o.experiment, "EXPERIMENT.json");
     } else {
-      throw std::invalid_argument("more than one EXPERIMENT.json given ('" + opt + "')");
+      c.unknown();
     }
   }
-  if (o.experiment.empty() && !o.resume)
-    throw std::invalid_argument("missing EXPERIMENT.json (see forceline run --help)");
+  if (o.experiment.empty() && !o.resume) throw c.missing("EXPERIMENT.json");
 
   o.stop = install_interrupt_handler();
 

@@ -71,55 +71,44 @@ int verb_slurm(const Args& args) {
   job.shards = 0;
   bool submit = false;
   std::string name;
-  for (std::size_t a = 0; a < args.size(); ++a) {
-    const std::string& opt = args[a];
-    auto value = [&]() -> const std::string& {
-      if (a + 1 >= args.size()) throw std::invalid_argument("option " + opt + " needs a value");
-      return args[++a];
-    };
-    if (opt == "--help" || opt == "-h") {
+  ArgCursor c(args, "slurm");
+  while (c.next()) {
+    if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (opt == "--shards") {
-      job.shards = static_cast<int>(parse_integer(opt, value()));
-      if (job.shards < 1) throw std::invalid_argument("--shards must be >= 1");
-    } else if (opt == "--out") {
-      run.out = value();
-    } else if (opt == "--realisations") {
-      run.realisations = parse_integer(opt, value());
-      if (run.realisations < 1) throw std::invalid_argument("--realisations must be >= 1");
-    } else if (opt == "--cpus-per-task") {
-      job.cpus_per_task = static_cast<int>(parse_integer(opt, value()));
-    } else if (opt == "--threads-per-realisation") {
-      run.threads_per_realisation = static_cast<int>(parse_integer(opt, value()));
-      if (run.threads_per_realisation < 1)
-        throw std::invalid_argument("--threads-per-realisation must be >= 1");
-    } else if (opt == "--time") {
-      job.time = value();
-    } else if (opt == "--merge-time") {
-      job.merge_time = value();
-    } else if (opt == "--partition") {
-      job.partition = value();
-    } else if (opt == "--account") {
-      job.account = value();
-    } else if (opt == "--job-name") {
-      name = value();
-    } else if (opt == "--forceline") {
-      job.forceline = value();
-    } else if (opt == "--submit") {
+    } else if (c.is("--shards")) {
+      job.shards = static_cast<int>(c.integer(1));
+    } else if (c.is("--out")) {
+      run.out = c.value();
+    } else if (c.is("--realisations")) {
+      run.realisations = c.integer(1);
+    } else if (c.is("--cpus-per-task")) {
+      job.cpus_per_task = static_cast<int>(c.integer(1));
+    } else if (c.is("--threads-per-realisation")) {
+      run.threads_per_realisation = static_cast<int>(c.integer(1));
+    } else if (c.is("--time")) {
+      job.time = c.value();
+    } else if (c.is("--merge-time")) {
+      job.merge_time = c.value();
+    } else if (c.is("--partition")) {
+      job.partition = c.value();
+    } else if (c.is("--account")) {
+      job.account = c.value();
+    } else if (c.is("--job-name")) {
+      name = c.value();
+    } else if (c.is("--forceline")) {
+      job.forceline = c.value();
+    } else if (c.is("--submit")) {
       submit = true;
-    } else if (!opt.empty() && opt[0] == '-') {
-      throw std::invalid_argument("unknown option '" + opt + "' (see forceline slurm --help)");
-    } else if (run.experiment.empty()) {
-      run.experiment = opt;
+    } else if (c.positional()) {
+      c.single(run.experiment, "EXPERIMENT.json");
     } else {
-      throw std::invalid_argument("more than one EXPERIMENT.json given ('" + opt + "')");
+      c.unknown();
     }
   }
-  if (run.experiment.empty())
-    throw std::invalid_argument("missing EXPERIMENT.json (see forceline slurm --help)");
-  if (job.shards < 1) throw std::invalid_argument("missing --shards N");
-  if (run.out.empty()) throw std::invalid_argument("missing --out DIR");
+  if (run.experiment.empty()) throw c.missing("EXPERIMENT.json");
+  if (job.shards < 1) throw c.missing("--shards N");
+  if (run.out.empty()) throw c.missing("--out DIR");
   job.out = fs::absolute(run.out).lexically_normal().string();
   if (job.out.size() > 1 && job.out.back() == '/') job.out.pop_back();
   run.out = job.out;

@@ -277,6 +277,12 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
          return run_good(d, {"--realisation", "2"});
        },
        {"unknown option '--realisation'"}},
+      {"experiment",
+       "a second experiment file",
+       [](const std::string& d) {
+         return run_good(d, {"other.json"});
+       },
+       {"more than one EXPERIMENT.json given ('{dir}/good.json' and 'other.json')"}},
 
       // ---- closure files: forceline closure BAD.json --out D
       {"closure",
@@ -535,13 +541,13 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        [](const std::string& d) {
          return analyse(copy_ensemble(d), {"--walks", "1e12"});
        },
-       {"--walks: 1e12 is out of range"}},
+       {"--walks must be <= 2147483647 (got '1e12')"}},
       {"analysis",
        "--seed -3",
        [](const std::string& d) {
          return analyse(copy_ensemble(d), {"--seed", "-3"});
        },
-       {"--seed: -3 is out of range"}},
+       {"--seed must be >= 0 (got '-3')"}},
       {"analysis",
        "--walk-force sideways",
        [](const std::string& d) {
@@ -553,7 +559,13 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        [](const std::string& d) {
          return analyse(copy_ensemble(d), {"--bins", "2"});
        },
-       {"unknown option --bins"}},
+       {"unknown option '--bins' (see forceline analyse --help)"}},
+      {"analysis",
+       "--dense not a number",
+       [](const std::string& d) {
+         return analyse(copy_ensemble(d), {"--dense", "half"});
+       },
+       {"--dense: expected a number, got 'half'"}},
   };
   const std::string base = test::scratch("bad_input");
   std::map<std::string, int> per_kind;
