@@ -83,18 +83,19 @@ Coordination coordination(const core::Simulation& sim) {
 }
 
 double solid_fraction(const core::Particles& p, bool planar, double ax, double ay, double radius,
-                      double z0, double z1) {
+                      double z0, double z1, double slab_length) {
+  const bool strip = planar || slab_length > 0;
   double v = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & core::kFrozen) continue;
     if (p.z[i] < z0 || p.z[i] > z1) continue;
-    const double c = planar ? std::fabs(p.x[i] - ax) : std::hypot(p.x[i] - ax, p.y[i] - ay);
+    const double c = strip ? std::fabs(p.x[i] - ax) : std::hypot(p.x[i] - ax, p.y[i] - ay);
     if (c >= radius) continue;
     const double r = p.radius[i];
     v += planar ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
   }
-  const double volume = planar ? 2 * radius * (z1 - z0) : M_PI * radius * radius * (z1 - z0);
-  return v / volume;
+  const double section = planar ? 2 * radius : strip ? 2 * radius * slab_length : M_PI * radius * radius;
+  return v / (section * (z1 - z0));
 }
 
 PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
@@ -123,10 +124,16 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
   r.probe_radius = 0.3 * r.R;
   r.probe_z0 = base + margin;
   r.probe_z1 = zs - margin;
+  // a 3-D packing periodic along y (the rectangular silo: walls at x = +-W/2) is probed in
+  // a slab over the whole period, as its free surface is binned along x alone; a cylinder
+  // about (axis_x, axis_y) there would lie half outside the period's [lo, hi)
+  const core::Box& box = e.model.box;
+  const double slab = !e.planar && !axisym && box.periodic[1] ? box.length(1) : 0.0;
+  r.probe_slab = slab;
   r.solid_fraction =
       r.probe_z1 - r.probe_z0 >= kMinBand
           ? solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius, r.probe_z0,
-                           r.probe_z1)
+                           r.probe_z1, slab)
           : std::numeric_limits<double>::quiet_NaN();
   r.coordination = coordination(sim);
   r.has_angle = e.geometry == "pile";
@@ -139,9 +146,9 @@ std::string format_packing(const Experiment& e, const PackingReport& r) {
   std::string out;
   if (std::isfinite(r.solid_fraction))
     std::snprintf(
-        buf, sizeof buf,
-        "%s fraction %.4f (grains with centres within %.1f of the axis, %.1f < z < %.1f)\n",
-        e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius, r.probe_z0, r.probe_z1);
+        buf, sizeof buf, "%s fraction %.4f (grains with centres within %.1f of the %s, %.1f < z < %.1f)\n",
+        e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius,
+        r.probe_slab > 0 ? "mid-plane, over the period in y" : "axis", r.probe_z0, r.probe_z1);
   else
     std::snprintf(buf, sizeof buf,
                   "%s fraction not measured (the packing is too low at the axis: probe band "

@@ -40,13 +40,15 @@ struct Coordination {
 Coordination coordination(const core::Simulation& sim);
 
 // Solid fraction (2-D: area fraction of the disks in the plane y = 0) of the mobile grains
-// whose centres are in a vertical cylinder r < radius about the axis (3-D) or a strip
-// |x - axis_x| < radius (2-D), between heights z0 and z1.
+// whose centres are in a vertical cylinder r < radius about the axis (3-D), or a strip
+// |x - axis_x| < radius (2-D; and 3-D with slab_length > 0: a slab over the whole of a
+// periodic y of that length, the section of a rectangular silo), between heights z0 and z1.
 double solid_fraction(const core::Particles& p, bool planar, double axis_x, double axis_y,
-                      double radius, double z0, double z1);
+                      double radius, double z0, double z1, double slab_length = 0);
 
 // The measures of a packing as one experiment defines them: the solid fraction in a probe
-// (centres within 0.3 R of the axis, from 2 d_p above the base's reference plane to 2 d_p
+// (centres within 0.3 R of the axis, a slab |x - axis_x| < 0.3 R over the period where y is
+// periodic (the 3-D silo of rectangular section), from 2 d_p above the base's reference plane to 2 d_p
 // below the lowest point of the free surface inside 0.3 R; 1 d_p margins where that point is
 // less than 7 d_p above the base; NaN where the band is under 1.5 d_p), the coordination
 // and, for piles, the angle of repose with R the deletion radius (else the packing's extent).
@@ -54,6 +56,7 @@ struct PackingReport {
   std::size_t mobile = 0, frozen = 0;
   double solid_fraction = 0;  // NaN: not measured (see above)
   double probe_radius = 0, probe_z0 = 0, probe_z1 = 0;
+  double probe_slab = 0;  // > 0: the probe is a slab over a periodic y of this length
   Coordination coordination;
   bool has_angle = false;  // piles only
   double angle_of_repose = 0, R = 0;

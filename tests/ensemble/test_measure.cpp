@@ -184,3 +184,37 @@ TEST_CASE("the packing-fraction probe keeps its band inside the pile or is not m
   CHECK(ensemble::format_packing(e, flat).find("solid fraction not measured") !=
         std::string::npos);
 }
+
+// The 3-D silo of rectangular section is periodic along y: its probe is the slab
+// |x - axis_x| < 0.3 R over the whole period, not a cylinder about (axis_x, axis_y), which
+// for y in [0, L) lies half outside the period and read about half the true fraction (0.32
+// for the bumpy silo's first static state, session 12). A simple lattice whose sites are
+// counted here independently: the measured fraction is their volume over the slab's.
+TEST_CASE("a 3-D silo periodic in y is probed in a slab over the whole period") {
+  const ensemble::Experiment e = ensemble::read_experiment(
+      std::string(FORCELINE_SOURCE_DIR) + "/examples/08_3d_silo_bumpy_quick.json");
+  REQUIRE(e.model.box.periodic[1]);
+  const double Ly = e.model.box.length(1), base = e.base->top;
+  const int ny = 12;
+  const double sy = Ly / ny, r = 0.5;
+  core::Particles p;
+  std::int64_t id = 1;
+  for (int ix = -5; ix < 5; ++ix)  // columns at x = -4.5 ... 4.5: R = 4.5, slab |x| < 1.35
+    for (int iy = 0; iy < ny; ++iy)
+      for (int iz = 0; iz < 20; ++iz)
+        p.add(id++, ix + 0.5, e.model.box.lo[1] + (iy + 0.25) * sy, base + 0.5 + iz, r,
+              8 * r * r * r, 1, 0);
+  core::Simulation sim(e.model, p);
+  const auto m = ensemble::measure_packing(e, sim);
+  CHECK(m.probe_slab == Ly);
+  REQUIRE(m.probe_radius == doctest::Approx(1.35));
+  int inside = 0;  // sites in the slab and the band: the columns x = +-0.5
+  for (std::size_t i = 0; i < p.size(); ++i)
+    inside += std::fabs(p.x[i]) < m.probe_radius && p.z[i] >= m.probe_z0 && p.z[i] <= m.probe_z1;
+  const double expect = inside * (4.0 / 3.0 * M_PI * r * r * r) /
+                        (2 * m.probe_radius * Ly * (m.probe_z1 - m.probe_z0));
+  CHECK(inside == 2 * ny * 16);  // 20 layers less two at each margin (z0 = base + 2)
+  CHECK(m.solid_fraction == doctest::Approx(expect).epsilon(1e-12));
+  // 2 columns in a slab 2.7 wide of a lattice 1 x 1.04 x 1: (2 / 2.7) pi/6 / 1.04 = 0.372
+  CHECK(m.solid_fraction == doctest::Approx(2 / 2.7 * M_PI / 6 / sy).epsilon(1e-3));
+}
