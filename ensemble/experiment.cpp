@@ -264,12 +264,18 @@ std::uint64_t realisation_seed(std::uint64_t s, std::int64_t k) {
 
 core::Particles initial_particles(const Experiment& e, std::int64_t& next_id) {
   core::Particles p;
+  // a lattice over the whole of a periodic y tiles the period (no seam where it wraps)
+  const core::Box& box = e.model.box;
+  const auto whole_period = [&](double y0, double y1) {
+    return !e.planar && box.periodic[1] && y0 == box.lo[1] && y1 == box.hi[1];
+  };
   if (e.base)
     core::add_bumpy_base(p, e.base->top, e.base->x0, e.base->x1, e.base->y0, e.base->y1,
-                         e.base->disk_radius, e.planar, next_id, e.base->diameter);
+                         e.base->disk_radius, e.planar, next_id, e.base->diameter, 2,
+                         whole_period(e.base->y0, e.base->y1));
   for (const auto& w : e.side_walls)
     core::add_bumpy_side_wall(p, w.inner, w.side, w.y0, w.y1, w.z0, w.z1, e.planar, next_id,
-                              w.diameter);
+                              w.diameter, 2, whole_period(w.y0, w.y1));
   return p;
 }
 

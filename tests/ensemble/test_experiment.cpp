@@ -2,6 +2,7 @@
 // and the key path; a tiny experiment runs to its static state.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -412,5 +413,49 @@ TEST_CASE("a grain spinning about its contact normal holds the total-energy stop
     // the spin is exactly undamped: the floor's torque on it is zero to the last bit
     CHECK(p.wz[0] == wz);
     CHECK(p.z[0] < 0.5);  // resting on the floor (overlap under its weight)
+  }
+}
+
+TEST_CASE("a bumpy base and side walls over a periodic y tile the period, with no seam") {
+  // Example 08's box is periodic in y with L = 12.5, not a multiple of the close-packed row
+  // pitch (0.866) nor of the spheres' pitch along a wall row (1): rows that stopped where
+  // the pitch ran out left a gap of 1.24 between the last base row and the first one's
+  // image, through which grains of 0.8 fell (6 of 9310 per realisation). Now every gap
+  // between neighbouring rows, the one across the wrap included, is the same.
+  const auto e = ensemble::read_experiment(std::string(FORCELINE_SOURCE_DIR) +
+                                           "/examples/08_3d_silo_bumpy_quick.json");
+  REQUIRE(e.model.box.periodic[1]);
+  const double L = e.model.box.length(1);
+  std::int64_t id = 1;
+  const core::Particles p = ensemble::initial_particles(e, id);
+  const auto gaps = [&](auto select) {  // sorted distinct y of the selected spheres, wrapped
+    std::vector<double> ys;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (select(i)) ys.push_back(p.y[i]);
+    std::sort(ys.begin(), ys.end());
+    ys.erase(std::unique(ys.begin(), ys.end(),
+                         [](double a, double b) { return std::fabs(a - b) < 1e-9; }),
+             ys.end());
+    std::vector<double> g;
+    for (std::size_t k = 0; k + 1 < ys.size(); ++k) g.push_back(ys[k + 1] - ys[k]);
+    g.push_back(ys.front() + L - ys.back());
+    return g;
+  };
+  const auto base_rows = gaps([&](std::size_t i) { return p.z[i] < e.base->top - 0.25; });
+  CHECK(base_rows.size() == 14);  // an even count, so the alternate shift matches at the wrap
+  for (const double g : base_rows) CHECK(g == doctest::Approx(L / 14).epsilon(1e-12));
+  // one wall row (the lowest): its spheres along y
+  double zlow = 1e300;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.x[i] > e.base->x1 + 0.25) zlow = std::min(zlow, p.z[i]);
+  const auto wall_row = gaps([&](std::size_t i) {
+    return p.x[i] > e.base->x1 + 0.25 && std::fabs(p.z[i] - zlow) < 1e-9;
+  });
+  CHECK(wall_row.size() == 13);
+  for (const double g : wall_row) CHECK(g == doctest::Approx(L / 13).epsilon(1e-12));
+  // every y inside the period [lo, hi): positions are wrapped only at a rebuild
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    CHECK(p.y[i] >= e.model.box.lo[1]);
+    CHECK(p.y[i] < e.model.box.hi[1]);
   }
 }
