@@ -182,7 +182,8 @@ std::vector<double> rows_along_y(double y0, double y1, double d, double pitch, b
     const double L = y1 - y0;
     auto n = static_cast<long>(even ? 2 * std::lround(L / (2 * pitch)) : std::lround(L / pitch));
     n = std::max(n, even ? 2L : 1L);
-    for (long k = 0; k < n; ++k) ys.push_back(y0 + 0.5 * d + static_cast<double>(k) * L / static_cast<double>(n));
+    for (long k = 0; k < n; ++k)
+      ys.push_back(y0 + 0.5 * d + static_cast<double>(k) * L / static_cast<double>(n));
     return ys;
   }
   for (double y = y0 + 0.5 * d; y <= y1 - 0.5 * d + 1e-12; y += pitch) ys.push_back(y);
@@ -235,10 +236,10 @@ void add_bumpy_side_wall(Particles& p, double inner, int side, double y0, double
   int k = 0;
   for (double z = z0 + r; z <= z1 - r + 1e-12; z += row, ++k) {
     if (wrap_y) {
-      for (const double y : ys) {
-        double ys_k = y + ((k % 2) ? 0.5 * pitch : 0.0);
-        if (ys_k >= y1) ys_k -= y1 - y0;  // inside the period, as a rebuild would wrap it
-        const std::size_t i = p.add(next_id++, x, ys_k, z, r, d * d * d, type, kFrozen);
+      for (const double y_row : ys) {
+        double y = y_row + ((k % 2) ? 0.5 * pitch : 0.0);
+        if (y >= y1) y -= y1 - y0;  // inside the period, as a rebuild would wrap it
+        const std::size_t i = p.add(next_id++, x, y, z, r, d * d * d, type, kFrozen);
         p.release_time[i] = 0;
       }
       continue;

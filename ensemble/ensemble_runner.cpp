@@ -537,9 +537,9 @@ nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std
        "count once, for the mobile grain); rattlers: mobile grains with fewer than 2 contacts"},
       {"packing_fraction_definition",
        "solid fraction (2-D: area fraction) of the grains with centres within 0.3 R of the axis "
-       "(of the mid-plane, over the period, where a 3-D box is periodic in y), from 2 d_p above the base to 2 d_p below the free surface there (1 d_p margins where "
-       "the surface there is less than 7 d_p high; not measured where the band is under "
-       "1.5 d_p)"},
+       "(of the mid-plane, over the period, where a 3-D box is periodic in y), from 2 d_p "
+       "above the base to 2 d_p below the free surface there (1 d_p margins where the surface "
+       "there is less than 7 d_p high; not measured where the band is under 1.5 d_p)"},
       {"per_realisation", rows}};
 }
 

@@ -405,7 +405,8 @@ bool RealisationRunner::check() {
   const bool stalled = !insertion_done && at_rest && dep_.region_occupied(sim_);
   if ((insertion_done && at_rest) || stalled) {
     if (g.below_since < 0) g.below_since = t;
-    if (t - g.below_since >= e_.static_window - 1e-12 && stalled) {
+    const bool window_full = t - g.below_since >= e_.static_window - 1e-12;
+    if (window_full && stalled) {
       g.finished = true;
       g.is_static = false;
       std::ostringstream m;
@@ -421,7 +422,7 @@ bool RealisationRunner::check() {
       g.message = m.str();
       return true;
     }
-    if (t - g.below_since >= e_.static_window - 1e-12) {
+    if (window_full) {
       if (g.stage < static_cast<int>(e_.lifts.size())) {
         const auto& lift = e_.lifts[static_cast<std::size_t>(g.stage)];
         for (auto& w : sim_.walls())
