@@ -47,13 +47,16 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 
-# The git revision is stored in every output file.
-execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE FORCELINE_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT FORCELINE_GIT_REV)
-  set(FORCELINE_GIT_REV "unknown")
-endif()
+# The git revision stored in every output file and printed by `forceline --version`: found
+# at build time (cmake/git_revision.cmake), so that a build after a commit or an edit names
+# the tree it was built from, not the one CMake was configured on.
+set(FORCELINE_GIT_REVISION_SOURCE ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
+add_custom_target(forceline_git_revision
+                  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                          -DOUT=${FORCELINE_GIT_REVISION_SOURCE}
+                          -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+                  BYPRODUCTS ${FORCELINE_GIT_REVISION_SOURCE}
+                  COMMENT "git revision of the source tree" VERBATIM)
 
 add_subdirectory(core)
 add_subdirectory(ensemble)

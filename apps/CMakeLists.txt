@@ -3,6 +3,4 @@
 file(GLOB verb_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/verb_*.cpp)
 add_executable(forceline main.cpp cli.cpp pipeline.cpp ${verb_sources})
 target_link_libraries(forceline PRIVATE forceline::ensemble forceline::core forceline::closure nlohmann_json::nlohmann_json)
-target_compile_definitions(forceline PRIVATE FORCELINE_VERSION="${PROJECT_VERSION}"
-                                             FORCELINE_GIT_REV="${FORCELINE_GIT_REV}"
-                                             FORCELINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(forceline PRIVATE FORCELINE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

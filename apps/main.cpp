@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/kernel_isa.hpp"
+#include "ensemble/state_file.hpp"
 #include "verbs.hpp"
 
 namespace {
@@ -40,8 +41,8 @@ const Verb verbs[] = {
 };
 
 void usage() {
-  std::printf("forceline %s (%s): static granular stress, DEM and closure\n\n", FORCELINE_VERSION,
-              FORCELINE_GIT_REV);
+  std::printf("forceline %s: static granular stress, DEM and closure\n\n",
+              forceline::ensemble::code_version().c_str());
   std::printf("usage: forceline VERB [options]   (forceline VERB --help for each)\n\n");
   for (const auto& v : verbs) std::printf("  %-13s %s\n", v.name, v.summary);
 }
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   if (std::string(argv[1]) == "--version") {
-    std::printf("forceline %s (%s)\n", FORCELINE_VERSION, FORCELINE_GIT_REV);
+    std::printf("forceline %s\n", forceline::ensemble::code_version().c_str());
     // which build of the hot loops runs here (core/kernel_isa.hpp); an unknown
     // FORCELINE_KERNEL is reported as the error it would be in a run
     try {

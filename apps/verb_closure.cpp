@@ -11,14 +11,9 @@
 #include "closure/config.hpp"
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
+#include "ensemble/state_file.hpp"
 #include "verbs.hpp"
 
-#ifndef FORCELINE_VERSION
-#define FORCELINE_VERSION "unknown"
-#endif
-#ifndef FORCELINE_GIT_REV
-#define FORCELINE_GIT_REV "unknown"
-#endif
 
 namespace forceline::apps {
 
@@ -72,8 +67,8 @@ int verb_closure(const Args& args) {
       throw std::runtime_error(config_path + ": " + e.what());
     }
   }();
-  const std::string provenance = std::string("forceline ") + FORCELINE_VERSION + " (" +
-                                 FORCELINE_GIT_REV + "), forceline closure " + config_path;
+  const std::string provenance =
+      "forceline " + ensemble::code_version() + ", forceline closure " + config_path;
   const auto written = closure::write_outputs(s, cfg, out_dir, provenance);
 
   const Eigen::Index last = s.levels() - 1;

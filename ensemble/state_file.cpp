@@ -19,9 +19,10 @@
 #ifndef FORCELINE_VERSION
 #define FORCELINE_VERSION "unknown"
 #endif
-#ifndef FORCELINE_GIT_REV
-#define FORCELINE_GIT_REV "unknown"
-#endif
+
+namespace forceline {
+const char* build_git_revision();  // generated at build time (cmake/git_revision.cmake)
+}
 
 namespace forceline::ensemble {
 
@@ -286,7 +287,7 @@ void fsync_path(const std::string& path, bool directory) {
 }  // namespace
 
 std::string code_version() {
-  return std::string(FORCELINE_VERSION) + " (" + FORCELINE_GIT_REV + ")";
+  return std::string(FORCELINE_VERSION) + " (" + build_git_revision() + ")";
 }
 
 // ---- atomic writes -----------------------------------------------------------------------

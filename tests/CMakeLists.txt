@@ -35,6 +35,11 @@ if(FORCELINE_HAS_AVX512_KERNEL)
                    "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:forceline_core>,:>"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_kernel_isolation.cmake)
 endif()
+# the revision in every output file is the tree's at build time
+add_test(NAME forceline_version_names_head
+         COMMAND ${CMAKE_COMMAND} -DFORCELINE=$<TARGET_FILE:forceline>
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_version.cmake)
+set_tests_properties(forceline_version_names_head PROPERTIES SKIP_REGULAR_EXPRESSION "SKIP: ")
 # the ensemble tests run the forceline binary (kill/resume, corrupt files)
 if(TARGET test_ensemble)
   add_dependencies(test_ensemble forceline)
