@@ -572,7 +572,19 @@ int run_pipeline(const PipelineOptions& o) {
       std::fprintf(stderr, "pipeline: [fit] %s: %s\n", f.c_str(), ex.what());
     }
   }
-  if (!have_fit) throw std::runtime_error("drift fit '" + form + "' failed: too few points with walks");
+  if (!have_fit) {
+    const auto with_walks = std::count_if(prof.u.begin(), prof.u.end(), [](double u) { return std::isfinite(u); });
+    auto g = [](double x) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", x);
+      return std::string(b);
+    };
+    throw std::runtime_error("drift fit '" + form + "' failed: the drift profile in " + analysis + " has " +
+                             std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") + " with walks (bin " + g(o.analysis.bin) +
+                             " d_p over a half-width of " + g(R) + " d_p) and a fit needs 3 (cubic 4): "
+                             "rerun with a finer bin (--bin " + g(0.5 * o.analysis.bin) +
+                             ") or more realisations");
+  }
   double D = NAN, D_y = NAN;
   {
     ensemble::h5::Lock lock;

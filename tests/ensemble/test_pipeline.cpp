@@ -173,6 +173,19 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   CHECK(test::read_text(out + "/summary.md").find("1 not finished, left out") !=
         std::string::npos);
 
+  // a bin too coarse for the silo's half-width of 5 leaves the drift fit fewer than 3
+  // points: the error says so and what to change, and the summary already written stays
+  const std::string coarse = dir + "/coarse.log";
+  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures",
+                                     "--bin", "4"},
+                                    coarse)) == 1);
+  const std::string coarse_text = test::read_text(coarse);
+  INFO(coarse_text);
+  CHECK(coarse_text.find("drift fit 'sinh' failed") != std::string::npos);
+  CHECK(coarse_text.find("(bin 4 d_p over a half-width of 5 d_p)") != std::string::npos);
+  CHECK(coarse_text.find("rerun with a finer bin (--bin 2)") != std::string::npos);
+  CHECK(json::parse(test::read_text(out + "/pipeline_summary.json"))["realisations_analysed"] == 1);
+
   // a state that is not this realisation's (copied in by hand) is reported, not analysed
   fs::create_directories(out + "/realisation_00001");
   fs::copy_file(out + "/realisation_00000/state.h5", out + "/realisation_00001/state.h5");
