@@ -297,7 +297,8 @@ State rained_bed(const Options& o) {
   cfg.box.periodic = {true, true, false};
   fc::Particles base;
   std::int64_t next_id = 1;
-  fc::add_bumpy_base(base, 1.0, 0, L, 0, L, 0, false, next_id, 1.0, 2);
+  // [0, L] is the whole periodic y: the rows tile it (no seam for grains to fall through)
+  fc::add_bumpy_base(base, 1.0, 0, L, 0, L, 0, false, next_id, 1.0, 2, /*wrap_y=*/true);
   fc::DepositionSpec spec;
   spec.region.lo = {0, 0, 3};
   spec.region.hi = {L, L, 3 + h};
