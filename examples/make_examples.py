@@ -135,6 +135,7 @@ CASES = [
     ("06_3d_rained_pile_quick", pile("3d_rained_pile_quick", 3, 20 / 90, "rained")),
     ("07_3d_funnel_pile_quick", pile("3d_funnel_pile_quick", 3, 20 / 90, "funnel")),
     ("08_3d_silo_bumpy_quick", silo("3d_silo_bumpy_quick", 3, 10, 65, "bumpy", P=12.5, scale=0.25)),
+    ("09_2d_silo_bumpy_W40_quick", silo("2d_silo_bumpy_W40_quick", 2, 40, 200, "bumpy", scale=0.5)),
     # paper scale (clusters)
     ("11_2d_funnel_pile_paper", pile("2d_funnel_pile", 2, 1.0, "funnel")),
     ("12_2d_rained_pile_paper", pile("2d_rained_pile", 2, 1.0, "rained")),
