@@ -101,7 +101,7 @@ def main():
     ax.set_ylabel("height above the base / d_p")
     ax.set_aspect("equal")
     ax.set_title(f"force lines, {n_states} static states")
-    ax.legend(fontsize=8, loc="upper right")
+    legend_beside_if_tall(ax)
     save(fig, "force_lines.png")
 
     # fig. 3: drift and fits (piles: also u against s = r / R_z with the cubic, fig. 12e)
@@ -196,7 +196,7 @@ def main():
         ax.set_ylabel("height above the base / d_p")
         ax.set_aspect("equal")
         ax.set_title("force lines from normal vs total contact forces")
-        ax.legend(fontsize=8, loc="upper right")
+        legend_beside_if_tall(ax)
         save(fig, "force_lines_normal_total.png")
 
     # a static state coloured by the vertical force from the contacts below
@@ -219,6 +219,18 @@ def read_summary(path):
         return {r["key"]: float(r["value"]) for r in csv.DictReader(f)}
 
 
+def legend_beside_if_tall(ax):
+    """Puts the legend inside at the upper right, or, for a tall container (a silo: the
+    drawn region more than 1.5 times as tall as wide), beside the axes, where it hides no
+    line and no tick label."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    if abs(y1 - y0) > 1.5 * abs(x1 - x0):
+        ax.figure.set_size_inches(6, 7)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.04, 1.0), borderaxespad=0)
+    else:
+        ax.legend(fontsize=8, loc="upper right")
+
+
 def static_state(path, axisym, save):
     s = h5py.File(path, "r")
     p = s["particles"]
@@ -238,7 +250,8 @@ def static_state(path, axisym, save):
     wb = nrm[wall, 2] > 0  # the wall's contact point is below the centre
     np.add.at(up, i[wall][wb], f[wall][wb, 2])
     sel = np.ones(len(x), bool) if s.attrs["dimension"] == 2 else np.abs(y - (0 if axisym else np.median(y))) < 1.0
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    tall = np.ptp(z[sel]) > 1.5 * np.ptp(x[sel])  # a silo: a portrait figure
+    fig, ax = plt.subplots(figsize=(6, 8) if tall else (8, 4.5))
     circles = [Circle((x[k], z[k]), r[k]) for k in np.nonzero(sel & ~frozen)[0]]
     pc = PatchCollection(circles, cmap="viridis", linewidths=0)
     pc.set_array(up[sel & ~frozen])
@@ -246,13 +259,15 @@ def static_state(path, axisym, save):
     fz_circles = [Circle((x[k], z[k]), r[k]) for k in np.nonzero(sel & frozen)[0]]
     ax.add_collection(PatchCollection(fz_circles, facecolor="0.75", linewidths=0))
     ax.set_xlim(x[sel].min() - 1, x[sel].max() + 1)
-    ax.set_ylim(z[sel].min() - 1, z[sel].max() + 1)
+    # up to the grains' top: a silo's bumpy walls reach far above its fill
+    top = z[sel & ~frozen].max() if np.any(sel & ~frozen) else z[sel].max()
+    ax.set_ylim(z[sel].min() - 1, top + 3)
     ax.set_aspect("equal")
     ax.set_xlabel("x / d_p")
     ax.set_ylabel("z / d_p")
     fig.colorbar(pc, ax=ax, label=r"vertical force from contacts below / $m_p g$", shrink=0.8)
     ax.set_title("realisation 0" + ("" if s.attrs["dimension"] == 2 else ", slice |y| < 1")
-                 + "; frozen base and walls grey (ParaView: state.xdmf)")
+                 + (";\n" if tall else "; ") + "frozen base and walls grey (ParaView: state.xdmf)")
     save(fig, "static_state.png")
 
 
