@@ -6,6 +6,8 @@
   drift.png                the folded drift profile u(x) with the fits of eqs. 2.7-2.9 (fig. 3)
   tractions.png            base sigma_zz and sigma_xz (sigma_rz), and the side-wall shear of a
                            silo: DEM with standard errors, random walks, closure (fig. 4)
+  silo_stress.png          a silo's cross-section mean sigma_zz against depth: DEM, closure,
+                           hydrostatic, and Janssen's form fitted to the DEM
   force_lines_normal_total.png  force lines from normal vs total contact forces (fig. 9)
   static_state.png         realisation 0 coloured by the vertical force its grains receive
                            from the contacts below (a slice |y| < 1 through the axis in 3-D)
@@ -182,6 +184,11 @@ def main():
     fig.suptitle(f"boundary tractions, {n_states} static states (error bars: standard error)")
     save(fig, "tractions.png")
 
+    # a silo: the cross-section mean sigma_zz against depth (Janssen-like saturation)
+    mean = profile(a, "mean_sigma_zz")
+    if has_wall and mean is not None and csum is not None:
+        silo_stress(mean, cdepth, csum, float(a.attrs["height"]), n_states, save)
+
     # fig. 9: normal vs total force lines
     tpath = os.path.join(d, "analysis_total.h5")
     if os.path.exists(tpath):
@@ -217,6 +224,63 @@ def read_summary(path):
         return None
     with open(path) as f:
         return {r["key"]: float(r["value"]) for r in csv.DictReader(f)}
+
+
+def janssen_fit(depth, value, err):
+    """Least-squares fit of Janssen's form sigma_inf (1 - exp(-depth / lam)) to the DEM's
+    layer means, weighted by 1 / stderr^2 (unweighted where the errors are missing): for each
+    lam on a grid sigma_inf is linear, so the best (sigma_inf, lam) is found without scipy.
+    Returns (sigma_inf, lam) or None with fewer than 3 points."""
+    ok = np.isfinite(value) & (depth > 0)
+    if ok.sum() < 3:
+        return None
+    dd, v = depth[ok], value[ok]
+    e = err[ok] if err is not None else np.ones_like(v)
+    w = np.where(np.isfinite(e) & (e > 0), 1.0 / np.maximum(e, 1e-12) ** 2, 0.0)
+    if not np.any(w > 0):
+        w = np.ones_like(v)
+    best = None
+    for lam in np.geomspace(0.5, 1e4, 4000):
+        g = 1.0 - np.exp(-dd / lam)
+        s_inf = np.sum(w * g * v) / np.sum(w * g * g)
+        r = np.sum(w * (v - s_inf * g) ** 2)
+        if best is None or r < best[0]:
+            best = (r, s_inf, lam)
+    return best[1], best[2]
+
+
+def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
+    """The cross-section mean sigma_zz against depth below the mean surface: DEM (layer means
+    with standard errors), the closure, the hydrostatic rho g depth, and Janssen's form fitted
+    to the DEM."""
+    H = float(csum["depth"]) if "depth" in csum else fill_height
+    rho_g = float(csum["rho_g"]) if "rho_g" in csum else np.nan
+    height, value, err = mean
+    depth = H - height
+    inside = depth > 0
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.errorbar(depth[inside], value[inside], yerr=err[inside], fmt="s", ms=3, color="0.3",
+                label="DEM (layer mean)")
+    if cdepth is not None:
+        ax.plot(cdepth["z"], cdepth["mean_sigma_zz"], color="tab:red", lw=1.8, label="closure")
+    dmax = max(H, float(np.nanmax(depth[inside])) if np.any(inside) else H)
+    dz = np.linspace(0, dmax, 200)
+    if np.isfinite(rho_g):
+        ax.plot(dz, rho_g * dz, ":", color="0.5", label=r"hydrostatic $\rho g\,$depth")
+    fit = janssen_fit(depth[inside], value[inside], err[inside])
+    if fit is not None:
+        s_inf, lam = fit
+        ax.plot(dz, s_inf * (1 - np.exp(-dz / lam)), "--", color="tab:green",
+                label=rf"Janssen fit: {s_inf:.3g} (1 - exp(-depth / {lam:.3g}))")
+    top = np.nanmax(value[inside]) if np.any(inside) else 1.0
+    ax.set_ylim(0, 1.5 * top)
+    ax.set_xlim(0, dmax)
+    ax.set_xlabel("depth below the mean surface / d_p")
+    ax.set_ylabel(r"cross-section mean $\sigma_{zz}$ / (" + STRESS + ")")
+    ax.set_title(f"silo: mean vertical stress, {n_states} static states (error bars: standard error)",
+                 fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    save(fig, "silo_stress.png")
 
 
 def legend_beside_if_tall(ax):

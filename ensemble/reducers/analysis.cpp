@@ -150,6 +150,12 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
     Fields fs(grid);
     fs.add(n, sw, g, opt.network);
     r.fields.merge(fs);
+    std::vector<double> layer(static_cast<std::size_t>(grid.nz), 0.0);
+    for (int k = 0; k < grid.nz; ++k)
+      for (int i = 0; i < grid.nc; ++i)
+        layer[static_cast<std::size_t>(k)] +=
+            fs.s_zz[static_cast<std::size_t>(k * grid.nc + i)] * grid.volume(i);
+    r.layer_zz.push_back(std::move(layer));
     Tractions t = r.tractions;  // same layout, zero sums
     t.states = 0;
     t.resize();
@@ -299,19 +305,14 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
   const Profile base_rw = mean_profile(r.base_rw, cc, area);
   const Profile wall = mean_profile(r.wall_xz, zc, warea);
   const Profile wall_rw = mean_profile(r.wall_rw, zc, warea);
-  // cross-section mean of the coarse-grained sigma_zz at each height
-  Profile mean_zz;
+  // cross-section mean of the coarse-grained sigma_zz at each height, its standard error
+  // over the realisations
+  std::vector<double> heights(static_cast<std::size_t>(g.nz)), layer_volume(heights.size(), 0.0);
   for (int k = 0; k < g.nz; ++k) {
-    double s = 0, vol = 0;
-    for (int i = 0; i < g.nc; ++i) {
-      const auto b = static_cast<std::size_t>(k * g.nc + i);
-      const double V = g.volume(i);
-      s += r.fields.s_zz[b] * V;
-      vol += V;
-    }
-    mean_zz.coordinate.push_back(g.centre_z(k) - g.z0);
-    mean_zz.value.push_back(r.fields.states > 0 ? s / vol / r.fields.states : 0.0);
+    heights[static_cast<std::size_t>(k)] = g.centre_z(k) - g.z0;
+    for (int i = 0; i < g.nc; ++i) layer_volume[static_cast<std::size_t>(k)] += g.volume(i);
   }
+  const Profile mean_zz = mean_profile(r.layer_zz, heights, layer_volume);
   write_atomically(path, [&](const std::string& tmp) {
     h5::Lock lock;
     h5::File f = h5::File::create(tmp);

@@ -58,8 +58,9 @@ struct AnalysisResult {
   Diffusivity diffusivity;
   // per state
   std::vector<double> balance_error, residual_fraction, walk_conservation, stranded_fraction;
-  // per-realisation traction profiles for the standard errors
-  std::vector<std::vector<double>> base_zz, base_cz, base_rw, wall_xz, wall_rw;
+  // per-realisation traction profiles for the standard errors, and the cross-section
+  // integral of sigma_zz at each height (sum over the bins of a layer of sigma_zz x volume)
+  std::vector<std::vector<double>> base_zz, base_cz, base_rw, wall_xz, wall_rw, layer_zz;
   Profile u_profile;  // u(c) averaged over the depth window
   std::vector<Line> force_lines, rw_lines;
   Surface surface;

@@ -280,3 +280,41 @@ TEST_CASE("analyse writes the closure's comparison layout and refuses a non-stat
   }
   CHECK(std::filesystem::exists(out.substr(0, out.size() - 3) + "_base_sigma_zz.csv"));
 }
+
+TEST_CASE("the cross-section mean sigma_zz is the merged fields' and carries a standard error") {
+  // the mean over realisations of each layer's integral / volume must equal the layer mean
+  // of the merged (summed) fields to round-off (a sum of 3 states reassociated: 1e-12 of
+  // the largest value), and the spread of the 3 realisations gives a finite error
+  const auto& ens = tiny_ensemble();
+  AnalysisOptions opt;
+  opt.bin = 1;  // 30 grains a few d_p deep: layers of 1 d_p, so that several are loaded
+  const AnalysisResult r = analyse_states(ens.e, ens.states, opt);
+  const std::string out = test::scratch("analysis_mean_zz") + "/analysis.h5";
+  write_analysis(out, r, opt);
+  ensemble::h5::File f = ensemble::h5::File::open(out);
+  const auto grp = f.root().group("mean_sigma_zz");
+  const auto value = grp.read<double>("value");
+  const auto se = grp.read<double>("stderr");
+  REQUIRE(value.size() == static_cast<std::size_t>(r.grid.nz));
+  REQUIRE(se.size() == value.size());
+  const double top = *std::max_element(value.begin(), value.end());
+  REQUIRE(top > 0);
+  int loaded = 0;
+  for (int k = 0; k < r.grid.nz; ++k) {
+    double s = 0, vol = 0;
+    for (int i = 0; i < r.grid.nc; ++i) {
+      s += r.fields.s_zz[static_cast<std::size_t>(k * r.grid.nc + i)] * r.grid.volume(i);
+      vol += r.grid.volume(i);
+    }
+    const auto q = static_cast<std::size_t>(k);
+    CAPTURE(k);
+    CHECK(std::fabs(value[q] - s / vol / r.fields.states) <= 1e-12 * top);
+    CHECK(se[q] >= 0);
+    if (value[q] > 0.1 * top) {
+      ++loaded;
+      CHECK(std::isfinite(se[q]));
+      CHECK(se[q] > 0);  // three different packings: their layers differ
+    }
+  }
+  CHECK(loaded >= 3);
+}

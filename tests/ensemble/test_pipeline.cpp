@@ -97,7 +97,7 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   const std::string md = test::read_text(out + "/summary.md");
   CHECK(md.find("DEM weight balance") != std::string::npos);
   if (figures) {
-    for (const char* png : {"force_lines.png", "drift.png", "tractions.png",
+    for (const char* png : {"force_lines.png", "drift.png", "tractions.png", "silo_stress.png",
                             "force_lines_normal_total.png", "static_state.png"}) {
       const std::string p = out + "/figures/" + png;
       CHECK_MESSAGE(is_png(p), (p));
