@@ -109,6 +109,13 @@ std::string num(double x) {
   return b;
 }
 
+// shortest readable form, for messages (%g: "4", "0.5", "12.5")
+std::string brief(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
+
 std::string fixed(double x, int digits = 3) {
   if (!std::isfinite(x)) return "-";
   char b[40];
@@ -573,17 +580,13 @@ int run_pipeline(const PipelineOptions& o) {
     }
   }
   if (!have_fit) {
-    const auto with_walks = std::count_if(prof.u.begin(), prof.u.end(), [](double u) { return std::isfinite(u); });
-    auto g = [](double x) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%g", x);
-      return std::string(b);
-    };
-    throw std::runtime_error("drift fit '" + form + "' failed: the drift profile in " + analysis + " has " +
-                             std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") + " with walks (bin " + g(o.analysis.bin) +
-                             " d_p over a half-width of " + g(R) + " d_p) and a fit needs 3 (cubic 4): "
-                             "rerun with a finer bin (--bin " + g(0.5 * o.analysis.bin) +
-                             ") or more realisations");
+    const auto with_walks =
+        std::count_if(prof.u.begin(), prof.u.end(), [](double u) { return std::isfinite(u); });
+    throw std::runtime_error("drift fit '" + form + "' failed: the drift profile in " + analysis +
+                             " has " + std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") +
+                             " with walks (bin " + brief(o.analysis.bin) + " d_p over a half-width of " +
+                             brief(R) + " d_p) and a fit needs 3 (cubic 4): rerun with a finer bin (--bin " +
+                             brief(0.5 * o.analysis.bin) + ") or more realisations");
   }
   double D = NAN, D_y = NAN;
   {

@@ -228,7 +228,8 @@ def read_summary(path):
 
 def janssen_fit(depth, value, err):
     """Least-squares fit of Janssen's form sigma_inf (1 - exp(-depth / lam)) to the DEM's
-    layer means, weighted by 1 / stderr^2 (unweighted where the errors are missing): for each
+    layer means, weighted by 1 / stderr^2 (a point without a positive error is left out; all
+    points count equally when none has one): for each
     lam on a grid sigma_inf is linear, so the best (sigma_inf, lam) is found without scipy.
     Returns (sigma_inf, lam) or None with fewer than 3 points."""
     ok = np.isfinite(value) & (depth > 0)
