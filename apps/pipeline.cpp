@@ -380,7 +380,8 @@ json rows_json(const std::vector<closure::ComparisonRow>& rows) {
                  {"l2", r.l2},
                  {"max_abs", r.max_abs},
                  {"rms_measured", r.rms_measured},
-                 {"chi2_per_point", std::isfinite(r.chi2_per_point) ? json(r.chi2_per_point) : json()}});
+                 {"chi2_per_point", std::isfinite(r.chi2_per_point) ? json(r.chi2_per_point) : json()},
+                 {"chi2_points", r.chi2_points}});
   return a;
 }
 

@@ -94,9 +94,10 @@ int verb_closure(const Args& args) {
     std::printf("  comparison with %s:\n", compare_path.c_str());
     for (const auto& r : rows)
       std::printf(
-          "    %-16s n=%zu (skipped %zu) L2 %.4g  max %.4g  (rms measured %.4g)  chi2/n %.3g\n",
+          "    %-16s n=%zu (skipped %zu) L2 %.4g  max %.4g  (rms measured %.4g)  chi2/n %.3g"
+          " (%zu with errors)\n",
           r.quantity.c_str(), r.points, r.skipped, r.l2, r.max_abs, r.rms_measured,
-          r.chi2_per_point);
+          r.chi2_per_point, r.chi2_points);
     std::printf("  wrote %s\n", path.c_str());
   }
   return 0;

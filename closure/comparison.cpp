@@ -207,7 +207,8 @@ std::vector<ComparisonRow> compare(const Solution& s, double depth,
       r.l2 = std::sqrt(sum2 / r.points);
       r.rms_measured = std::sqrt(sumo2 / r.points);
     }
-    r.chi2_per_point = nchi > 0 && nchi == r.points ? chi2 / nchi : nan;
+    r.chi2_points = nchi;
+    r.chi2_per_point = nchi > 0 ? chi2 / nchi : nan;
     rows.push_back(r);
   }
   return rows;
@@ -215,11 +216,12 @@ std::vector<ComparisonRow> compare(const Solution& s, double depth,
 
 std::string comparison_csv(const std::vector<ComparisonRow>& rows) {
   std::ostringstream s;
-  s << "quantity,points,skipped,l2,max_abs,rms_measured,chi2_per_point\n";
+  s << "quantity,points,skipped,l2,max_abs,rms_measured,chi2_per_point,chi2_points\n";
   char b[256];
   for (const auto& r : rows) {
-    std::snprintf(b, sizeof b, "%s,%zu,%zu,%.10g,%.10g,%.10g,%.10g\n", r.quantity.c_str(), r.points,
-                  r.skipped, r.l2, r.max_abs, r.rms_measured, r.chi2_per_point);
+    std::snprintf(b, sizeof b, "%s,%zu,%zu,%.10g,%.10g,%.10g,%.10g,%zu\n", r.quantity.c_str(),
+                  r.points, r.skipped, r.l2, r.max_abs, r.rms_measured, r.chi2_per_point,
+                  r.chi2_points);
     s << b;
   }
   return s.str();

@@ -30,7 +30,11 @@ struct ComparisonRow {
   double l2 = 0;              // sqrt(mean((model - measured)^2))
   double max_abs = 0;         // max |model - measured|
   double rms_measured = 0;    // sqrt(mean(measured^2)), to judge l2 against
-  double chi2_per_point = 0;  // mean(((model - measured)/stderr)^2); NaN without stderr
+  // mean(((model - measured)/stderr)^2) over the chi2_points compared points that have a
+  // positive standard error (an empty DEM bin has value and error 0: no error to weigh by);
+  // NaN where none has one
+  double chi2_per_point = 0;
+  std::size_t chi2_points = 0;
 };
 
 const std::vector<std::string>& comparison_quantities();

@@ -120,14 +120,15 @@ TEST_CASE("outputs: HDF5 and CSV written whole, no temporaries left, comparison 
   CHECK(fs::file_size(dir / "janssen.h5") > 1000);
 
   // Measured data made from the model itself (so the differences are interpolation only)
-  // plus one point shifted by 1: the comparison must report exactly that point.
+  // plus one point shifted by 1: the comparison must report exactly that point. The first
+  // point has a zero error (an empty DEM bin): it counts in L2, not in chi^2.
   const Eigen::Index last = s.levels() - 1;
   {
     std::ofstream csv(dir / "dem.csv");
     csv << "quantity,coordinate,value,stderr\n";
     for (Eigen::Index j = 0; j < s.sigma_zz.cols(); ++j)
       csv << "base_sigma_zz," << s.x_centres(last, j) << ','
-          << s.sigma_zz(last, j) + (j == 3 ? 1.0 : 0.0) << ",0.5\n";
+          << s.sigma_zz(last, j) + (j == 3 ? 1.0 : 0.0) << (j == 0 ? ",0\n" : ",0.5\n");
     csv.precision(17);
     csv << "wall_shear," << 50.0 - s.z[10] << ',' << s.wall_shear_right[10] << ",\n";
     csv << "mean_sigma_zz,500," << 1.0 << ",\n";  // above the free surface: skipped
@@ -139,9 +140,12 @@ TEST_CASE("outputs: HDF5 and CSV written whole, no temporaries left, comparison 
   // CSV text holds 6 significant digits by default: differences ~1e-5 besides the shift.
   CHECK(rows[0].max_abs == doctest::Approx(1.0).epsilon(1e-4));
   CHECK(rows[0].l2 == doctest::Approx(1.0 / std::sqrt(20.0)).epsilon(1e-3));
-  CHECK(rows[0].chi2_per_point == doctest::Approx(4.0 / 20).epsilon(1e-3));
+  CHECK(rows[0].points == 20);
+  CHECK(rows[0].chi2_per_point == doctest::Approx(4.0 / 19).epsilon(1e-3));
+  CHECK(rows[0].chi2_points == 19);
   CHECK(rows[1].max_abs < 1e-12);  // 17 digits written
-  CHECK(std::isnan(rows[1].chi2_per_point));
+  CHECK(std::isnan(rows[1].chi2_per_point));  // no point with an error
+  CHECK(rows[1].chi2_points == 0);
   CHECK(rows[2].points == 0);
   CHECK(rows[2].skipped == 1);
   CHECK_THROWS_AS(read_observations((dir / "missing.h5").string()), std::runtime_error);
