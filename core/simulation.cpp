@@ -195,6 +195,7 @@ void Simulation::rebuild() {
   std::copy(p_.y.begin(), p_.y.end(), ref_[1].begin());
   std::copy(p_.z.begin(), p_.z.end(), ref_[2].begin());
   force_rebuild_ = false;
+  wall_near_valid_ = false;
   ++rebuilds_;
 }
 
@@ -338,6 +339,30 @@ inline bool history_set(const double* s0, const double* s1, const double* s2, st
 }
 }  // namespace
 
+void Simulation::build_wall_candidates() {
+  const std::size_t n = p_.size();
+  wall_near_.resize(cfg_.walls.size());
+  const double* r[3] = {ref_[0].data(), ref_[1].data(), ref_[2].data()};
+  for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
+    const Wall& wall = cfg_.walls[w];
+    WallCandidates& near = wall_near_[w];
+    near.surface = wall;
+    near.index.clear();  // keeps its capacity: no allocation once grown
+    WallHistory& h = wall_hist_[w];
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p_.flags[i] & kFrozen) continue;
+      if (wall_within(wall, r[0][i], r[1][i], r[2][i], p_.radius[i] + cfg_.skin)) {
+        near.index.push_back(static_cast<std::int32_t>(i));
+      } else if (history_set(h.s0.data(), h.s1.data(), h.s2.data(), i)) {
+        // farther than R + skin / 2 now, so out of contact at this evaluation: the full
+        // pass would clear it here too
+        h.s0[i] = h.s1[i] = h.s2[i] = 0.0;
+      }
+    }
+  }
+  wall_near_valid_ = true;
+}
+
 template <ContactLaw Law, bool Record>
 void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
@@ -346,6 +371,13 @@ void Simulation::wall_forces(bool update_history) {
   const bool guard = cfg_.guard;
   wall_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
   wall_max_particle_.assign(static_cast<std::size_t>(2 * T), -1);  // (particle, wall) per thread
+  // The candidate lists hold while no particle has moved skin / 2 since the last build (the
+  // rebuild test) and the wall has not moved; a recording evaluation (a state read from a
+  // file, positions perhaps set by hand) takes the full pass.
+  const bool candidates =
+      cfg_.wall_candidates && !Record && !force_rebuild_ && ref_[0].size() == n;
+  if (candidates && !wall_near_valid_) build_wall_candidates();
+  wall_visits_.resize(cfg_.walls.size());
   for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
     const Wall& wall = cfg_.walls[w];
     WallHistory& h = wall_hist_[w];
@@ -370,57 +402,72 @@ void Simulation::wall_forces(bool update_history) {
     const bool plane = wall.kind == WallKind::plane;
     const double* q = !plane ? nullptr : wall.axis == 0 ? px : wall.axis == 1 ? py : pz;
     const double qpos = wall.position;
-    parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
-      auto& acc = partial[static_cast<std::size_t>(t)];
-      for (std::size_t i = b; i < e; ++i) {
-        if (flags[i] & kFrozen) continue;  // no wall force; its history is never set
-        const double R = rad[i];
-        ContactInput c;
-        if ((plane && std::fabs(q[i] - qpos) > R) ||
-            !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
-          // out of contact: its shear history goes; read first, so that the history's
-          // cache lines stay clean where nothing touches
-          if (history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
-          continue;
-        }
-        c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
-        c.radsum = R;
-        c.hertz_a = R;
-        c.hertz_b = 1.0;
-        c.hertz_den = 1.0;
-        c.vr1 = p_.vx[i] - vwall[0];
-        c.vr2 = p_.vy[i] - vwall[1];
-        c.vr3 = p_.vz[i] - vwall[2];
-        c.ws1 = R * p_.wx[i];
-        c.ws2 = R * p_.wy[i];
-        c.ws3 = R * p_.wz[i];
-        c.meff = p_.mass[i];
-        c.mu = wall.mu;
-        double sh[3] = {s0[i], s1[i], s2[i]};
-        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
-        s0[i] = sh[0];
-        s1[i] = sh[1];
-        s2[i] = sh[2];
-        p_.fx[i] += o.fx;
-        p_.fy[i] += o.fy;
-        p_.fz[i] += o.fz;
-        p_.tx[i] -= R * o.tor1;
-        p_.ty[i] -= R * o.tor2;
-        p_.tz[i] -= R * o.tor3;
-        acc[0] += o.fx;
-        acc[1] += o.fy;
-        acc[2] += o.fz;
-        if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
-          wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
-          wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
-          wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
-        }
-        if constexpr (Record) {
-          rec[static_cast<std::size_t>(t)].push_back(
-              make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
-        }
+    const auto visit = [&](int t, std::size_t i, std::array<double, 3>& acc) {
+      if (flags[i] & kFrozen) return;  // no wall force; its history is never set
+      const double R = rad[i];
+      ContactInput c;
+      if ((plane && std::fabs(q[i] - qpos) > R) ||
+          !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
+        // out of contact: its shear history goes; read first, so that the history's
+        // cache lines stay clean where nothing touches
+        if (history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
+        return;
       }
-    });
+      c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
+      c.radsum = R;
+      c.hertz_a = R;
+      c.hertz_b = 1.0;
+      c.hertz_den = 1.0;
+      c.vr1 = p_.vx[i] - vwall[0];
+      c.vr2 = p_.vy[i] - vwall[1];
+      c.vr3 = p_.vz[i] - vwall[2];
+      c.ws1 = R * p_.wx[i];
+      c.ws2 = R * p_.wy[i];
+      c.ws3 = R * p_.wz[i];
+      c.meff = p_.mass[i];
+      c.mu = wall.mu;
+      double sh[3] = {s0[i], s1[i], s2[i]};
+      const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
+      s0[i] = sh[0];
+      s1[i] = sh[1];
+      s2[i] = sh[2];
+      p_.fx[i] += o.fx;
+      p_.fy[i] += o.fy;
+      p_.fz[i] += o.fz;
+      p_.tx[i] -= R * o.tor1;
+      p_.ty[i] -= R * o.tor2;
+      p_.tz[i] -= R * o.tor3;
+      acc[0] += o.fx;
+      acc[1] += o.fy;
+      acc[2] += o.fz;
+      if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
+        wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
+        wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
+        wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
+      }
+      if constexpr (Record) {
+        rec[static_cast<std::size_t>(t)].push_back(
+            make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
+      }
+    };
+    if (candidates && w < wall_near_.size() && same_surface(wall, wall_near_[w].surface)) {
+      // each thread visits the candidates among the particles its chunk of the full pass
+      // would visit, in the same order: the same sums, bit for bit
+      const std::vector<std::int32_t>& idx = wall_near_[w].index;
+      wall_visits_[w] = idx.size();
+      parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
+        auto& acc = partial[static_cast<std::size_t>(t)];
+        auto k = std::lower_bound(idx.begin(), idx.end(), static_cast<std::int32_t>(b));
+        for (; k != idx.end() && static_cast<std::size_t>(*k) < e; ++k)
+          visit(t, static_cast<std::size_t>(*k), acc);
+      });
+    } else {
+      wall_visits_[w] = n;
+      parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
+        auto& acc = partial[static_cast<std::size_t>(t)];
+        for (std::size_t i = b; i < e; ++i) visit(t, i, acc);
+      });
+    }
     wall_force_[w] = {0, 0, 0};
     for (int t = 0; t < T; ++t)
       for (int a = 0; a < 3; ++a)

@@ -39,6 +39,10 @@ struct SimulationConfig {
   // avx512 one where the CPU has AVX-512 (unless FORCELINE_KERNEL=generic), else the
   // generic one. Every choice gives the same bits.
   KernelIsa kernel = KernelIsa::automatic;
+  // The wall pass visits, per wall, only the particles within R + skin of it at the last
+  // neighbour build while the wall stays put; false tests every particle against every wall
+  // at every step (the same bits: tests/core/test_neighbors.cpp).
+  bool wall_candidates = true;
 };
 
 // A NaN or a runaway overlap: the message names step, particle and cause.
@@ -97,6 +101,9 @@ class Simulation {
   std::size_t mobile_count() const;
   // Force exerted by wall w on the grains at the last force evaluation.
   const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }
+  // How many particles wall w's pass visited at the last force evaluation (n where it
+  // visited all: a moving wall, a recording evaluation, or wall_candidates off).
+  std::size_t wall_visits(std::size_t w) const { return wall_visits_.at(w); }
   // Largest overlap (pairs and walls) at the last force evaluation, in d_p (0 with the
   // guard off).
   double max_overlap() const { return std::max(max_overlap_, max_wall_overlap_); }
@@ -137,6 +144,7 @@ class Simulation {
   void pack_particles(std::size_t begin, std::size_t end);
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
+  void build_wall_candidates();
   void body_forces();
   void planar_constraint();
   void initial_integrate();
@@ -164,6 +172,17 @@ class Simulation {
   std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
   std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
   std::vector<std::int32_t> wall_max_particle_;      // and its particle
+  // Per wall, the mobile particles that can touch it before the next neighbour build (within
+  // R + skin of it at the last build's positions) and the wall as it was when they were
+  // found; the wall pass visits only those while the wall has not moved. Built at the first
+  // force evaluation after a build (or a restart), ascending in index.
+  struct WallCandidates {
+    Wall surface;
+    std::vector<std::int32_t> index;
+  };
+  std::vector<WallCandidates> wall_near_;
+  std::vector<std::size_t> wall_visits_;
+  bool wall_near_valid_ = false;
   std::vector<Contact> contacts_;
   PhaseTimers timers_;
   std::int64_t step_ = 0;

@@ -66,4 +66,29 @@ inline bool wall_separation(const Wall& w, double x, double y, double z, double 
   return true;
 }
 
+// True when a point lies within `reach` of the wall's surface (the Euclidean distance to the
+// plane, or to the tube's surface including its rim, computed as wall_separation computes
+// it). The distance is 1-Lipschitz in the point, which is what lets a candidate list built
+// at a neighbour build (reach = R + skin) hold until the next one (moves below skin / 2).
+inline bool wall_within(const Wall& w, double x, double y, double z, double reach) {
+  if (w.kind == WallKind::plane) {
+    const double p[3] = {x, y, z};
+    return std::fabs(p[w.axis] - w.position) <= reach;
+  }
+  const double ox = x - w.cx, oy = y - w.cy;
+  const double drho = std::sqrt(ox * ox + oy * oy) - w.radius;
+  double dzz = 0.0;
+  if (z < w.zlo)
+    dzz = z - w.zlo;
+  else if (z > w.zhi)
+    dzz = z - w.zhi;
+  return dzz * dzz + drho * drho <= reach * reach;
+}
+
+// The same surface (kind and the numbers that place it; not its friction or velocity).
+inline bool same_surface(const Wall& a, const Wall& b) {
+  return a.kind == b.kind && a.axis == b.axis && a.position == b.position && a.cx == b.cx &&
+         a.cy == b.cy && a.radius == b.radius && a.zlo == b.zlo && a.zhi == b.zhi;
+}
+
 }  // namespace forceline::core

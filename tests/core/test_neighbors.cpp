@@ -116,3 +116,90 @@ TEST_CASE("neighbour list stays complete as particles move (rebuild at half the 
   }
   CHECK(sim.rebuild_count() > 1);
 }
+
+namespace {
+struct WallRun {
+  core::Particles particles;
+  std::vector<std::vector<double>> wall_shear;
+  std::vector<std::array<double, 3>> forces;  // every wall's force at the end of each phase
+  std::vector<std::size_t> visits;            // every wall's visits at the end of each phase
+  std::array<bool, 3> touched{};              // the wall pushed on a grain at some step
+};
+
+// Grains dropped into a finite tube standing on a floor, under a lid that first comes down,
+// then stops, then the tube is lifted (grains pass under its rim) and stops: every kind of
+// wall, moving and at rest, with friction (shear history set and cleared).
+WallRun tube_run(bool candidates, int threads) {
+  core::SimulationConfig cfg = test::silbert_config();
+  cfg.gravity = {0, 0, -5};
+  cfg.contact.gamma_n = 500;
+  cfg.threads = threads;
+  cfg.wall_candidates = candidates;
+  cfg.box.lo = {-8, -8, -2};
+  cfg.box.hi = {8, 8, 30};
+  core::Wall floor;  // z = 0
+  core::Wall tube;
+  tube.kind = core::WallKind::cylinder;
+  tube.radius = 4.2;
+  tube.zlo = 0.3;
+  tube.zhi = 12;
+  core::Wall lid;
+  lid.position = 10.6;
+  cfg.walls = {floor, tube, lid};
+  core::Simulation sim(cfg, test::lattice_cluster(5, 5, 8, 1.2, 1.0, 5, {-3, -3, 1}));
+  WallRun r;
+  const auto phase = [&](int steps) {
+    for (int s = 0; s < steps; ++s) {
+      sim.step();
+      for (std::size_t w = 0; w < 3; ++w)
+        r.touched[w] = r.touched[w] || sim.wall_force(w) != std::array<double, 3>{0, 0, 0};
+    }
+    for (std::size_t w = 0; w < 3; ++w) {
+      r.forces.push_back(sim.wall_force(w));
+      r.visits.push_back(sim.wall_visits(w));
+    }
+  };
+  sim.walls()[2].velocity = -4.0;  // the lid comes down 1.6, onto the falling top grains
+  phase(4000);
+  sim.walls()[2].velocity = 0.0;
+  phase(4000);
+  sim.walls()[1].velocity = 3.0;  // the tube rises 1.2: its rim passes over the lowest grains
+  phase(4000);
+  sim.walls()[1].velocity = 0.0;
+  phase(6000);
+  r.particles = sim.particles();
+  r.wall_shear = sim.export_state().wall_shear;
+  return r;
+}
+}  // namespace
+
+TEST_CASE("the wall pass over candidates gives the full pass's bits (floor, tube, lid, moving)") {
+  for (const int threads : {1, 2}) {
+    INFO("threads " << threads);
+    const WallRun all = tube_run(false, threads);
+    const WallRun near = tube_run(true, threads);
+    const std::size_t n = all.particles.size();
+    CHECK(test::bitwise_equal(all.particles, near.particles));
+    REQUIRE(all.wall_shear.size() == near.wall_shear.size());
+    for (std::size_t w = 0; w < all.wall_shear.size(); ++w)
+      CHECK(std::memcmp(all.wall_shear[w].data(), near.wall_shear[w].data(),
+                        all.wall_shear[w].size() * sizeof(double)) == 0);
+    CHECK(std::memcmp(all.forces.data(), near.forces.data(),
+                      all.forces.size() * sizeof(all.forces[0])) == 0);
+    // the run tested what it is meant to: every wall pushed on the grains at some step,
+    // some shear history was set, and the pruned pass ran where the wall was at rest
+    for (std::size_t w = 0; w < 3; ++w) {
+      CHECK_MESSAGE(all.touched[w], "wall " << w << " never touched a grain");
+      CHECK(near.touched[w] == all.touched[w]);
+    }
+    bool history = false;
+    for (const auto& h : all.wall_shear)
+      for (double s : h) history = history || s != 0.0;
+    CHECK(history);
+    for (std::size_t v : all.visits) CHECK(v == n);
+    CHECK(near.visits[0] < n);  // the floor, always at rest
+    CHECK(near.visits[0 + 9] < n);  // the tube, at rest again in the last phase
+    CHECK(near.visits[2 + 3] < n);  // the lid, stopped in the second phase
+    CHECK(near.visits[1 + 6] == n);  // the tube while it rises: every particle
+  }
+}
