@@ -285,15 +285,24 @@ def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
 
 
 def legend_beside_if_tall(ax):
-    """Puts the legend inside at the upper right, or, for a tall container (a silo: the
-    drawn region more than 1.5 times as tall as wide), beside the axes, where it hides no
-    line and no tick label."""
+    """Puts the legend outside the axes, where it hides no line and no tick label: beside
+    them for a tall container (a silo: the drawn region more than 1.5 times as tall as
+    wide), below the x label for a wide one (a pile, whose lines reach the top corners)."""
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     if abs(y1 - y0) > 1.5 * abs(x1 - x0):
         ax.figure.set_size_inches(6, 7)
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.04, 1.0), borderaxespad=0)
     else:
-        ax.legend(fontsize=8, loc="upper right")
+        # an equal-aspect pile is a strip: size the figure to it, and put the legend 0.5 in
+        # below the axes (under the x label), whatever the strip's height
+        fig = ax.figure
+        aspect = abs(y1 - y0) / abs(x1 - x0)
+        if aspect < 0.5:
+            fig.set_size_inches(9, 9 * aspect + 2.2)
+        ax.apply_aspect()
+        height_in = ax.get_position().height * fig.get_size_inches()[1]
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.5 / height_in),
+                  ncol=3, frameon=False)
 
 
 def static_state(path, axisym, save):
