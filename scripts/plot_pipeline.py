@@ -103,7 +103,7 @@ def main():
     ax.set_ylabel("height above the base / d_p")
     ax.set_aspect("equal")
     ax.set_title(f"force lines, {n_states} static states")
-    legend_beside_if_tall(ax)
+    legend_outside(ax)
     save(fig, "force_lines.png")
 
     # fig. 3: drift and fits (piles: also u against s = r / R_z with the cubic, fig. 12e)
@@ -203,7 +203,7 @@ def main():
         ax.set_ylabel("height above the base / d_p")
         ax.set_aspect("equal")
         ax.set_title("force lines from normal vs total contact forces")
-        legend_beside_if_tall(ax)
+        legend_outside(ax)
         save(fig, "force_lines_normal_total.png")
 
     # a static state coloured by the vertical force from the contacts below
@@ -284,7 +284,7 @@ def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
     save(fig, "silo_stress.png")
 
 
-def legend_beside_if_tall(ax):
+def legend_outside(ax):
     """Puts the legend outside the axes, where it hides no line and no tick label: beside
     them for a tall container (a silo: the drawn region more than 1.5 times as tall as
     wide), below the x label for a wide one (a pile, whose lines reach the top corners)."""
