@@ -38,6 +38,13 @@ struct Wall {
   }
 };
 
+// How far height z lies beyond a cylinder's ends (below zlo: negative; within: 0).
+inline double beyond_ends(const Wall& w, double z) {
+  if (z < w.zlo) return z - w.zlo;
+  if (z > w.zhi) return z - w.zhi;
+  return 0.0;
+}
+
 // The vector from a wall's nearest point to a sphere centre; false when farther than R.
 // Conventions of fix wall/gran: del = centre - contact point, contact when |del| <= R.
 inline bool wall_separation(const Wall& w, double x, double y, double z, double R, double& dx,
@@ -54,11 +61,7 @@ inline bool wall_separation(const Wall& w, double x, double y, double z, double 
   const double delxy = std::sqrt(ox * ox + oy * oy);
   const double drho = delxy - w.radius;  // < 0 inside
   if (std::fabs(drho) > R || delxy == 0.0) return false;
-  double dzz = 0.0;
-  if (z < w.zlo)
-    dzz = z - w.zlo;
-  else if (z > w.zhi)
-    dzz = z - w.zhi;
+  const double dzz = beyond_ends(w, z);
   if (dzz * dzz + drho * drho > R * R) return false;
   dx = drho / delxy * ox;
   dy = drho / delxy * oy;
@@ -77,11 +80,7 @@ inline bool wall_within(const Wall& w, double x, double y, double z, double reac
   }
   const double ox = x - w.cx, oy = y - w.cy;
   const double drho = std::sqrt(ox * ox + oy * oy) - w.radius;
-  double dzz = 0.0;
-  if (z < w.zlo)
-    dzz = z - w.zlo;
-  else if (z > w.zhi)
-    dzz = z - w.zhi;
+  const double dzz = beyond_ends(w, z);
   return dzz * dzz + drho * drho <= reach * reach;
 }
 

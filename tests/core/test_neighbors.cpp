@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 #include <utility>
@@ -202,4 +203,32 @@ TEST_CASE("the wall pass over candidates gives the full pass's bits (floor, tube
     CHECK(near.visits[2 + 3] < n);  // the lid, stopped in the second phase
     CHECK(near.visits[1 + 6] == n);  // the tube while it rises: every particle
   }
+}
+
+TEST_CASE("wall_within decides as wall_separation does, at the tube's rims and beyond its ends") {
+  // The candidate lists (wall_within) must keep every grain that the force pass
+  // (wall_separation) would find in contact: the two share the geometry (beyond_ends), and
+  // at reach = R they must agree on every point off the axis, exactly (no tolerance: the
+  // same arithmetic on the same operands).
+  core::Wall w;
+  w.kind = core::WallKind::cylinder;
+  w.cx = 0.3, w.cy = -0.2, w.radius = 5.0, w.zlo = 1.0, w.zhi = 9.0;
+  CHECK(core::beyond_ends(w, 0.25) == -0.75);
+  CHECK(core::beyond_ends(w, 4.0) == 0.0);
+  CHECK(core::beyond_ends(w, 9.5) == 0.5);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> rho(3.5, 6.5), phi(0.0, 6.283185307179586),
+      z(-1.0, 11.0), rad(0.4, 0.6);
+  int agree_in = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double r = rho(rng), a = phi(rng), R = rad(rng);
+    const double x = w.cx + r * std::cos(a), y = w.cy + r * std::sin(a), zz = z(rng);
+    double dx, dy, dz;
+    const bool contact = core::wall_separation(w, x, y, zz, R, dx, dy, dz);
+    REQUIRE(core::wall_within(w, x, y, zz, R) == contact);
+    agree_in += contact;
+  }
+  // both outcomes were exercised (4878 of the 20 000 points lie within R of the surface)
+  CHECK(agree_in > 500);
+  CHECK(agree_in < 19500);
 }
