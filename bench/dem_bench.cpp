@@ -26,6 +26,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "core/deposition.hpp"
@@ -811,7 +812,16 @@ int main(int argc, char** argv) {
       const double l2 = sc["threads2"]["lammps"]["ns_per_particle_step"];
       sc["lammps_speedup_2_ranks"] = l1 / l2;
     }
-    sc["realisations"] = bench_realisations(o, big, steps);
+    // two realisations against one on case 1's bed tiled 1, 2 and 3 times per axis (6144,
+    // 24 576 and case 2's 55 296 grains): where their working sets stop fitting the shared
+    // last-level cache together. "realisations" is case 2's, the check.
+    const State bed2 = tiled_bed(bed, 2);
+    const std::pair<const State*, std::int64_t> sizes[] = {
+        {&bed, o.steps ? o.steps : 4000}, {&bed2, o.steps ? o.steps : 1000}, {&big, steps}};
+    json sweep = json::array();
+    for (const auto& [state, n_steps] : sizes) sweep.push_back(bench_realisations(o, *state, n_steps));
+    sc["realisations"] = sweep.back();
+    sc["realisations_by_size"] = sweep;
     out["scaling"] = sc;
   }
 
