@@ -11,7 +11,7 @@ for f in "$src"/analysis_*.csv; do
   case "$f" in *analysis_total_*) ;; *) cp "$f" "$dst/" ;; esac
 done
 cp "$src"/closure/compare_dem.csv "$src"/closure/compare_rw.csv "$src"/closure/closure.json "$dst/"
-for f in force_lines drift tractions silo_stress force_lines_normal_total static_state flow_summary; do
+for f in force_lines drift tractions silo_stress diffusivity force_lines_normal_total static_state flow_summary; do
   if [ -f "$src/figures/$f.png" ]; then cp "$src/figures/$f.png" "$dst/figures/"; fi
 done
 echo "collected $src into $dst"

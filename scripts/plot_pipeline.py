@@ -8,6 +8,8 @@
                            silo: DEM with standard errors, random walks, closure (fig. 4)
   silo_stress.png          a silo's cross-section mean sigma_zz against depth: DEM, closure,
                            hydrostatic, and Janssen's form fitted to the DEM
+  diffusivity.png          the variance of the random walks' lateral displacement against
+                           depth, with the straight fit that gives D (Appendix E)
   force_lines_normal_total.png  force lines from normal vs total contact forces (fig. 9)
   static_state.png         realisation 0 coloured by the vertical force its grains receive
                            from the contacts below (a slice |y| < 1 through the axis in 3-D)
@@ -184,6 +186,10 @@ def main():
     fig.suptitle(f"boundary tractions, {n_states} static states (error bars: standard error)")
     save(fig, "tractions.png")
 
+    # Appendix E: the walks' variance against depth and the fit whose slope / 2 is D
+    if "diffusivity" in a:
+        diffusivity(a["diffusivity"], n_states, save)
+
     # a silo: the cross-section mean sigma_zz against depth (Janssen-like saturation)
     mean = profile(a, "mean_sigma_zz")
     if has_wall and mean is not None and csum is not None:
@@ -282,6 +288,42 @@ def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
                  fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     save(fig, "silo_stress.png")
+
+
+PAPER_D = 1.41  # d_p, the paper's Appendix E
+
+
+def diffusivity(g, n_states, save):
+    depth, lo, hi = g["depth"][()], float(g.attrs["fit_lo"]), float(g.attrs["fit_hi"])
+    # (an analysis of before 2026-12-20 has no groups: a depth no group reached has variance 0)
+    groups = g["groups"][()] if "groups" in g else (g["var_x"][()] > 0).astype(int)
+    have = groups > 0
+    if not have.any():
+        return
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    comps = [("x", "tab:blue")]
+    if np.nanmax(np.abs(g["var_y"][()][have])) > 0:  # 2-D walks have no y
+        comps.append(("y", "tab:green"))
+    for axis, colour in comps:
+        var, D = g["var_" + axis][()], float(g.attrs["D_" + axis])
+        ax.plot(depth[have], var[have], "o", ms=3, color=colour, label=f"variance in {axis}")
+        fit = have & (depth >= lo) & (depth <= hi)
+        if fit.sum() >= 2:
+            slope, icpt = np.polyfit(depth[fit], var[fit], 1)
+            if not np.isclose(slope / 2, D, rtol=1e-6, atol=1e-12):
+                print(f"plot_pipeline: warning: the refitted D_{axis} {slope / 2:.6g} is not the "
+                      f"analysis' {D:.6g}", file=sys.stderr)
+            zz = np.array([lo, hi])
+            ax.plot(zz, icpt + slope * zz, color=colour, lw=2,
+                    label=f"fit over {lo:.3g}-{hi:.3g}: D_{axis} = {D:.3f} $d_p$")
+    dd = depth[have]
+    ax.plot(dd, 2 * PAPER_D * dd, ":", color="0.5",
+            label=f"slope of the paper's D = {PAPER_D} $d_p$")
+    ax.set_xlabel("depth below the walks' start / d_p")
+    ax.set_ylabel(r"variance of the lateral displacement / $d_p^2$")
+    ax.set_title(f"diffusivity of the random walks, {n_states} static states")
+    ax.legend(fontsize=8)
+    save(fig, "diffusivity.png")
 
 
 def legend_outside(ax):

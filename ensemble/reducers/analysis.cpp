@@ -438,6 +438,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     dif.write("depth", r.diffusivity.depth);
     dif.write("var_x", r.diffusivity.var_x);
     dif.write("var_y", r.diffusivity.var_y);
+    dif.write("groups", r.diffusivity.groups);
     dif.set_attribute("D_x", r.diffusivity.D_x);
     dif.set_attribute("D_y", r.diffusivity.D_y);
     dif.set_attribute("fit_lo", r.diffusivity.fit_lo);
@@ -486,6 +487,14 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
   csv("wall_shear", wall);
   csv("wall_shear_rw", wall_rw);
   csv("mean_sigma_zz", mean_zz);
+  // the variance of the walks against depth, from which D is fitted (Appendix E)
+  std::ostringstream o;
+  o.precision(12);
+  o << "depth,var_x,var_y,groups\n";
+  const auto& D = r.diffusivity;
+  for (std::size_t q = 0; q < D.depth.size(); ++q)
+    o << D.depth[q] << "," << D.var_x[q] << "," << D.var_y[q] << "," << D.groups[q] << "\n";
+  write_text_atomically(prefix + "_diffusivity.csv", o.str());
 }
 
 }  // namespace forceline::ensemble::reducers

@@ -2,9 +2,12 @@
 // balances, counts), every output present and readable, and a rerun that redoes nothing.
 #include <doctest/doctest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -94,10 +97,43 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
     INFO((out + f));
     CHECK_NOTHROW(ensemble::h5::File::open(out + f));
   }
+  {
+    // the variance curve behind D: the CSV holds the analysis' depths, and the straight fit
+    // of its rows over the analysis' fit range gives back its D_x (to the CSV's 12 digits)
+    const auto a = ensemble::h5::File::open(out + "/analysis.h5");
+    const auto g = a.root().group("diffusivity");
+    const auto depth = g.read<double>("depth");
+    const double lo = g.number_attribute("fit_lo"), hi = g.number_attribute("fit_hi");
+    std::istringstream csv(test::read_text(out + "/analysis_diffusivity.csv"));
+    std::string line;
+    std::getline(csv, line);
+    CHECK(line == "depth,var_x,var_y,groups");
+    std::size_t rows = 0;
+    int n = 0;
+    double sx = 0, sxx = 0, sv = 0, sxv = 0;
+    while (std::getline(csv, line)) {
+      double z = 0, vx = 0, vy = 0;
+      long long groups = 0;
+      REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lld", &z, &vx, &vy, &groups) == 4);
+      REQUIRE(rows < depth.size());
+      CHECK(z == doctest::Approx(depth[rows]).epsilon(1e-11));
+      ++rows;
+      if (groups == 0 || z < lo || z > hi) continue;
+      CHECK(vx >= 0);
+      ++n, sx += z, sxx += z * z, sv += vx, sxv += z * vx;
+    }
+    CHECK(rows == depth.size());
+    REQUIRE(n >= 2);
+    const double D = 0.5 * (n * sxv - sx * sv) / (n * sxx - sx * sx);
+    CHECK(D == doctest::Approx(g.number_attribute("D_x")).epsilon(1e-8));
+    CHECK(D > 0);  // the walks spread as they descend
+  }
+
   const std::string md = test::read_text(out + "/summary.md");
   CHECK(md.find("DEM weight balance") != std::string::npos);
   if (figures) {
     for (const char* png : {"force_lines.png", "drift.png", "tractions.png", "silo_stress.png",
+                            "diffusivity.png",
                             "force_lines_normal_total.png", "static_state.png"}) {
       const std::string p = out + "/figures/" + png;
       CHECK_MESSAGE(is_png(p), (p));
