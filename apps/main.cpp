@@ -30,6 +30,8 @@ const Verb verbs[] = {
      "a LAMMPS packing (dump of atoms + dump local of contacts) as a forceline static state"},
     {"analyse", forceline::apps::verb_analyse,
      "force lines, random walks, tractions, drift and diffusivity of an ensemble's static states"},
+    {"status", forceline::apps::verb_status,
+     "where each realisation of an ensemble folder stands: static, running, paused, not started"},
     {"merge", forceline::apps::verb_merge,
      "put the shards of an ensemble (one folder or several) back together, with one summary"},
     {"slurm", forceline::apps::verb_slurm,

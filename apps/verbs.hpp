@@ -16,6 +16,7 @@ int verb_analyse(const Args& args);        // reducers over the static states of
 int verb_pipeline(const Args& args);       // run -> analyse -> fit -> closure -> figures -> summary
 int verb_measure(const Args& args);        // the measures of a packing read from a LAMMPS dump
 int verb_merge(const Args& args);          // shards of an ensemble put back together
+int verb_status(const Args& args);         // where each realisation of an ensemble folder stands
 int verb_slurm(const Args& args);          // job array + merge job scripts for a SLURM cluster
 int verb_import_lammps(const Args& args);  // a LAMMPS packing (atoms + contacts) as a state
 

@@ -16,16 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// k of a folder named realisation_KKKKK, or -1.
-std::int64_t realisation_index(const std::string& name) {
-  const std::string prefix = "realisation_";
-  if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size()) return -1;
-  const std::string digits = name.substr(prefix.size());
-  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return -1;
-  return std::stoll(digits);
-}
-
 bool same_path(const std::string& a, const std::string& b) {
   std::error_code ec;
   return fs::equivalent(a, b, ec);

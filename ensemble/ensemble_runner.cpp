@@ -212,13 +212,22 @@ void remove_temporaries(const fs::path& dir, bool only_dead_writers) {
 }
 
 // An exclusive flock on a lock file for the lifetime of the object: DIR/realisation_K/.lock
-// (tried once: another process runs it) or DIR/.ensemble.lock (waited for: the folder's
-// metadata is read and rewritten under it). The lock dies with its process.
+// (tried five times over 80 ms: `forceline status` probes it for microseconds; held longer,
+// another process runs it) or DIR/.ensemble.lock (waited for: the folder's metadata is read
+// and rewritten under it). The lock dies with its process.
 class FileLock {
  public:
   FileLock(const std::string& path, bool wait)
       : fd_(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
-    held_ = fd_ >= 0 && ::flock(fd_, wait ? LOCK_EX : LOCK_EX | LOCK_NB) == 0;
+    if (fd_ < 0) return;
+    if (wait) {
+      held_ = ::flock(fd_, LOCK_EX) == 0;
+      return;
+    }
+    for (int attempt = 0; attempt < 5 && !held_; ++attempt) {
+      if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      held_ = ::flock(fd_, LOCK_EX | LOCK_NB) == 0;
+    }
   }
   ~FileLock() {
     if (fd_ >= 0) ::close(fd_);
@@ -609,6 +618,17 @@ std::string realisation_dir(const std::string& out, std::int64_t k) {
   char name[40];
   std::snprintf(name, sizeof name, "realisation_%05lld", static_cast<long long>(k));
   return (fs::path(out) / name).string();
+}
+
+std::int64_t realisation_index(const std::string& name) {
+  const std::string prefix = "realisation_";
+  if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() ||
+      name.size() > prefix.size() + 15)
+    return -1;
+  const std::string digits = name.substr(prefix.size());
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return -1;
+  return std::stoll(digits);
 }
 
 void adopt_experiment_copy(const std::string& dir, const Experiment& e,

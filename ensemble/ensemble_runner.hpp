@@ -56,6 +56,8 @@ std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shar
 
 // DIR/realisation_00007
 std::string realisation_dir(const std::string& out, std::int64_t k);
+// k of a folder named realisation_KKKKK (digits only, at most 15), else -1.
+std::int64_t realisation_index(const std::string& name);
 
 struct PreparedEnsemble {
   Experiment experiment;  // with model.threads = threads per realisation
