@@ -38,6 +38,10 @@ from plot_analysis import draw_cubic  # noqa: E402
 STRESS = r"$m_p g / d_p^2$"
 
 
+def states(n):
+    return f"{n} static state" + ("" if n == 1 else "s")
+
+
 def read_csv(path):
     if not os.path.exists(path):
         return None
@@ -82,7 +86,7 @@ def main():
     def save(fig, name):
         fig.tight_layout()
         path = os.path.join(out, name)
-        fig.savefig(path, dpi=120)
+        fig.savefig(path, dpi=120, bbox_inches="tight")  # keeps a legend placed outside the axes
         plt.close(fig)
         made.append(path)
 
@@ -104,7 +108,7 @@ def main():
     ax.set_xlabel(lat)
     ax.set_ylabel("height above the base / d_p")
     ax.set_aspect("equal")
-    ax.set_title(f"force lines, {n_states} static states")
+    ax.set_title(f"force lines, {states(n_states)}")
     legend_outside(ax)
     save(fig, "force_lines.png")
 
@@ -183,7 +187,7 @@ def main():
         ax.set_xlabel("height above the base / d_p")
         ax.set_ylabel(r"wall $\sigma_{xz}$ / (" + STRESS + ")")
         ax.legend(fontsize=8)
-    fig.suptitle(f"boundary tractions, {n_states} static states (error bars: standard error)")
+    fig.suptitle(f"boundary tractions, {states(n_states)} (error bars: standard error)")
     save(fig, "tractions.png")
 
     # Appendix E: the walks' variance against depth and the fit whose slope / 2 is D
@@ -284,7 +288,7 @@ def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
     ax.set_xlim(0, dmax)
     ax.set_xlabel("depth below the mean surface / d_p")
     ax.set_ylabel(r"cross-section mean $\sigma_{zz}$ / (" + STRESS + ")")
-    ax.set_title(f"silo: mean vertical stress, {n_states} static states (error bars: standard error)",
+    ax.set_title(f"silo: mean vertical stress, {states(n_states)} (error bars: standard error)",
                  fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     save(fig, "silo_stress.png")
@@ -321,7 +325,7 @@ def diffusivity(g, n_states, save):
             label=f"slope of the paper's D = {PAPER_D} $d_p$")
     ax.set_xlabel("depth below the walks' start / d_p")
     ax.set_ylabel(r"variance of the lateral displacement / $d_p^2$")
-    ax.set_title(f"diffusivity of the random walks, {n_states} static states")
+    ax.set_title(f"diffusivity of the random walks, {states(n_states)}")
     ax.legend(fontsize=8)
     save(fig, "diffusivity.png")
 
