@@ -11,7 +11,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -201,6 +203,15 @@ inline void flip_byte(const std::string& path, std::uint64_t offset, char mask =
   c = static_cast<char>(c ^ mask);
   f.seekp(static_cast<std::streamoff>(offset));
   f.write(&c, 1);
+}
+
+// Every file below `dir` with its size and modification time: "nothing new, nothing changed".
+inline std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> listing(
+    const std::string& dir) {
+  std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> m;
+  for (const auto& f : fs::recursive_directory_iterator(dir))
+    if (f.is_regular_file()) m[f.path().string()] = {f.file_size(), f.last_write_time()};
+  return m;
 }
 
 inline std::string read_text(const std::string& path) {

@@ -49,15 +49,6 @@ std::string closure(const std::function<void(json&)>& edit) {
   return j.dump(1);
 }
 
-// Every file below `dir` with its size and modification time: "nothing new, nothing changed".
-std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> listing(
-    const std::string& dir) {
-  std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> m;
-  for (const auto& f : fs::recursive_directory_iterator(dir))
-    if (f.is_regular_file()) m[f.path().string()] = {f.file_size(), f.last_write_time()};
-  return m;
-}
-
 // A small finished ensemble (one static realisation of the tiny box), made once.
 const std::string& ensemble_folder() {
   static const std::string dir = [] {
@@ -575,7 +566,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
     fs::create_directories(dir);
     INFO(std::string(c.kind) << ": " << std::string(c.what) << " (" << dir << ")");
     const auto args = c.args(dir);
-    const auto before = listing(dir);
+    const auto before = test::listing(dir);
     const std::string log = base + "/case_" + std::to_string(n - 1) + ".log";
     const int rc = test::run_forceline(args, log);
     const std::string m = test::read_text(log);
@@ -585,7 +576,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
     for (const auto& e : c.expect) CHECK(contains(m, replace_all(e, "{dir}", dir)));
     // no partial output: no --out folder, nothing new or changed
     CHECK(!fs::exists(dir + "/out"));
-    CHECK(listing(dir) == before);
+    CHECK(test::listing(dir) == before);
     ++per_kind[c.kind];
   }
   MESSAGE(n << " bad inputs: " << per_kind["experiment"] << " experiment, " << per_kind["closure"]

@@ -35,15 +35,6 @@ ensemble::EnsembleReport run_shard(const std::string& exp, const std::string& ou
   return ensemble::run_ensemble(o);
 }
 
-// Every file under `dir` with its size and modification time.
-std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> listing(
-    const std::string& dir) {
-  std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> m;
-  for (const auto& f : fs::recursive_directory_iterator(dir))
-    if (f.is_regular_file()) m[f.path().string()] = {f.file_size(), f.last_write_time()};
-  return m;
-}
-
 }  // namespace
 
 TEST_CASE("status: static, paused, running, unreadable and not started, each from its own files") {
@@ -79,7 +70,7 @@ TEST_CASE("status: static, paused, running, unreadable and not started, each fro
   REQUIRE(lock_fd >= 0);
   REQUIRE(::flock(lock_fd, LOCK_EX | LOCK_NB) == 0);
 
-  const auto before = listing(out);
+  const auto before = test::listing(out);
   const auto s = ensemble::ensemble_status(out);
   REQUIRE(s.rows.size() == 5);
   using Kind = ensemble::RealisationStatus::Kind;
@@ -113,7 +104,7 @@ TEST_CASE("status: static, paused, running, unreadable and not started, each fro
   CHECK(s.rows[3].kind == Kind::unreadable);
   CHECK(s.rows[3].message.find(r3 + "/checkpoint.h5") != std::string::npos);
   CHECK(s.rows[4].kind == Kind::not_started);
-  CHECK(listing(out) == before);  // read only
+  CHECK(test::listing(out) == before);  // read only
 
   // the command line: the same as JSON, and the table
   const std::string log = base + "/status.json";
