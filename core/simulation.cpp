@@ -686,19 +686,19 @@ std::array<double, 2> Simulation::kinetic_energy(const Particles& p, std::size_t
   return {0.5 * m * v2, 0.5 * kInertia * m * p.radius[i] * p.radius[i] * w2};
 }
 
-double Simulation::kinetic_energy(bool translational_only) const {
+double mobile_kinetic_energy(const Particles& p, bool translational_only) {
   double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (p_.flags[i] & kFrozen) continue;
-    const auto k = kinetic_energy(p_, i);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & kFrozen) continue;
+    const auto k = Simulation::kinetic_energy(p, i);
     e += translational_only ? k[0] : k[0] + k[1];
   }
   return e;
 }
 
-std::size_t Simulation::mobile_count() const {
+std::size_t mobile_count(const Particles& p) {
   std::size_t c = 0;
-  for (auto f : p_.flags) c += !(f & kFrozen);
+  for (auto f : p.flags) c += !(f & kFrozen);
   return c;
 }
 

@@ -67,6 +67,12 @@ struct DynamicState {
   bool setup_done = false;
 };
 
+// Kinetic energy of the mobile (not frozen) particles of p, translational plus rotational
+// (translational only if asked: LAMMPS' `compute ke`), and how many they are: what the
+// static test reads, from a running simulation or from a checkpoint's particles.
+double mobile_kinetic_energy(const Particles& p, bool translational_only = false);
+std::size_t mobile_count(const Particles& p);
+
 class Simulation {
  public:
   Simulation(SimulationConfig config, Particles particles);
@@ -95,10 +101,12 @@ class Simulation {
 
   // Translational plus rotational kinetic energy of the mobile particles (translational
   // only if asked: LAMMPS' `compute ke`).
-  double kinetic_energy(bool translational_only = false) const;
+  double kinetic_energy(bool translational_only = false) const {
+    return mobile_kinetic_energy(p_, translational_only);
+  }
   // The same split for particle i: {translational, rotational} (I = 2/5 m r^2).
   static std::array<double, 2> kinetic_energy(const Particles& p, std::size_t i);
-  std::size_t mobile_count() const;
+  std::size_t mobile_count() const { return core::mobile_count(p_); }
   // Force exerted by wall w on the grains at the last force evaluation.
   const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }
   // How many particles wall w's pass visited at the last force evaluation (n where it

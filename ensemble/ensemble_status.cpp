@@ -78,15 +78,9 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
     r.steps = c.dynamic.step;
     r.inserted = c.depositor.inserted;
     r.wall_seconds = c.wall_seconds;
-    // the energy per mobile grain that the static test reads (Simulation::kinetic_energy)
-    double e = 0;
-    const auto& p = c.particles;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.flags[i] & core::kFrozen) continue;
-      const auto ke = core::Simulation::kinetic_energy(p, i);
-      e += s.translational_only ? ke[0] : ke[0] + ke[1];
-      ++r.grains;
-    }
+    // the energy per mobile grain that the static test reads
+    r.grains = static_cast<std::int64_t>(core::mobile_count(c.particles));
+    const double e = core::mobile_kinetic_energy(c.particles, s.translational_only);
     r.ke_per_grain = r.grains > 0 ? e / static_cast<double>(r.grains) : 0.0;
     r.message = c.progress.message;
   } catch (const std::exception& e) {
@@ -101,6 +95,12 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
 long long count_of(const EnsembleStatus& s, Kind k) {
   return std::count_if(s.rows.begin(), s.rows.end(),
                        [k](const RealisationStatus& r) { return r.kind == k; });
+}
+
+double total_wall_seconds(const EnsembleStatus& s) {
+  double wall = 0;
+  for (const auto& r : s.rows) wall += r.wall_seconds;
+  return wall;
 }
 
 std::string seconds_text(double s) {
@@ -175,10 +175,8 @@ nlohmann::json to_json(const EnsembleStatus& s) {
                  Kind::unreadable, Kind::not_started})
     counts[to_string(k)] = count_of(s, k);
   j["counts"] = counts;
-  double wall = 0;
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : s.rows) {
-    wall += r.wall_seconds;
     nlohmann::json o = {{"realisation", r.index}, {"status", to_string(r.kind)}};
     if (r.kind != Kind::not_started && r.kind != Kind::unreadable) {
       o["from"] = r.has_checkpoint ? "checkpoint" : "state";
@@ -193,7 +191,7 @@ nlohmann::json to_json(const EnsembleStatus& s) {
     if (!r.message.empty()) o["message"] = r.message;
     rows.push_back(o);
   }
-  j["wall_seconds"] = wall;
+  j["wall_seconds"] = total_wall_seconds(s);
   j["per_realisation"] = rows;
   return j;
 }
@@ -211,9 +209,7 @@ std::string format_status(const EnsembleStatus& s) {
   std::snprintf(b, sizeof b, "%6s  %-11s %10s %11s %7s %8s %9s %9s  %s\n", "k", "status", "time",
                 "steps", "grains", "inserted", "KE/grain", "wall", "note");
   out += b;
-  double wall = 0;
   for (const auto& r : s.rows) {
-    wall += r.wall_seconds;
     if (r.kind == Kind::not_started || r.kind == Kind::unreadable ||
         (r.kind == Kind::running && !r.has_checkpoint)) {
       const std::string note = r.kind == Kind::running ? "no checkpoint yet" : r.message;
@@ -243,7 +239,7 @@ std::string format_status(const EnsembleStatus& s) {
                 count_of(s, Kind::static_state), count_of(s, Kind::not_static),
                 count_of(s, Kind::running), count_of(s, Kind::paused),
                 count_of(s, Kind::unreadable), count_of(s, Kind::not_started),
-                seconds_text(wall).c_str());
+                seconds_text(total_wall_seconds(s)).c_str());
   out += b;
   return out;
 }
