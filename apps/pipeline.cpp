@@ -164,6 +164,51 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 
 }  // namespace
 
+WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& fit,
+                                 double override_alpha) {
+  WallCondition w;
+  if (e.geometry == "pile") {
+    w.reason = "a pile: no side walls";
+    return w;
+  }
+  if (std::isfinite(override_alpha)) {
+    w.alpha = override_alpha;
+    w.reason = "given (--wall-alpha)";
+    return w;
+  }
+  bool frictionless = false;
+  if (e.geometry == "cylindrical_silo") {
+    for (const auto& wall : e.model.walls)
+      if (wall.kind == core::WallKind::cylinder && !std::isfinite(wall.zlo))
+        frictionless = wall.mu == 0.0;
+  } else {
+    frictionless = smooth_side_walls(e);
+  }
+  if (frictionless) {
+    w.alpha = -1;
+    w.reason = "frictionless walls: no shear";
+    return w;
+  }
+  const double R = lateral_extent(e);
+  w.u_wall = ensemble::reducers::drift_value(fit, R, R);
+  char b[320];
+  if (w.u_wall >= 0) {
+    w.alpha = 0;
+    std::snprintf(b, sizeof b, "frictional walls: the paper's alpha = 0 (u at the wall %.3g)",
+                  w.u_wall);
+  } else {
+    w.alpha = -1;
+    std::snprintf(
+        b, sizeof b,
+        "frictional walls, but the fitted drift at the wall points away from it (u = "
+        "%.3g): alpha = 0 would have the wall pull the grains down; alpha = -1, no shear, "
+        "the least it can carry",
+        w.u_wall);
+  }
+  w.reason = b;
+  return w;
+}
+
 // The paper's form of the drift for each geometry (eqs. 2.7-2.9).
 std::string drift_form_for(const ensemble::Experiment& e) {
   if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
@@ -304,7 +349,7 @@ DriftProfile read_drift_profile(const std::string& analysis, bool axisym) {
 // ---- closure -------------------------------------------------------------------------------
 
 json closure_json(const ensemble::Experiment& e, const SurfaceResult& s, const DriftFit& fit,
-                  double D) {
+                  double D, double wall_alpha) {
   const double R = lateral_extent(e);
   json geo;
   if (e.geometry == "pile") {
@@ -316,13 +361,13 @@ json closure_json(const ensemble::Experiment& e, const SurfaceResult& s, const D
   } else if (e.geometry == "cylindrical_silo") {
     std::vector<double> x, h;
     closure_surface(s, R, false, x, h);
-    geo = {{"kind", "inward_silo"}, {"surface", {{"x", x}, {"h", h}}}, {"wall_alpha", 0.0}};
+    geo = {{"kind", "inward_silo"}, {"surface", {{"x", x}, {"h", h}}}, {"wall_alpha", wall_alpha}};
   } else {
     geo = {{"kind", "silo"},
            {"coordinates", "cartesian"},
            {"half_width", R},
            {"height", s.fill_height},
-           {"wall_alpha", smooth_side_walls(e) ? -1.0 : 0.0},
+           {"wall_alpha", wall_alpha},
            {"symmetric", true}};
   }
   json j = {{"name", "closure"},
@@ -620,7 +665,11 @@ int run_pipeline(const PipelineOptions& o) {
   const fs::path cdir = dir / "closure";
   fs::create_directories(cdir);
   const std::string closure_cfg_path = (cdir / "closure.json").string();
-  const json cj = closure_json(e, surf, chosen, D_closure);
+  const WallCondition wall = wall_condition_for(e, chosen, o.wall_alpha);
+  if (e.geometry != "pile")
+    std::printf("pipeline: [fit] closure wall condition alpha = %g: %s\n", wall.alpha,
+                wall.reason.c_str());
+  const json cj = closure_json(e, surf, chosen, D_closure, wall.alpha);
   const std::string cj_text = cj.dump(1) + "\n";
   const closure::ClosureConfig cfg = closure::parse_config(cj_text, closure_cfg_path);
   const closure::Solution sol = closure::solve(cfg.problem);
@@ -742,6 +791,10 @@ int run_pipeline(const PipelineOptions& o) {
              {"closure_weight_balance", sol.balance_error()},
              {"realisation_wall_seconds", wall_total},
              {"figures", figures}};
+  if (e.geometry != "pile") {
+    pj["wall_alpha"] = wall.alpha;
+    pj["wall_alpha_reason"] = wall.reason;
+  }
   if (e.geometry == "pile") {
     pj["angle_of_repose"] = {mean_se(angle).first, mean_se(angle).second};
     pj["pile_kind"] = funnel_pile(e) ? "funnel" : "rained";
@@ -781,6 +834,9 @@ int run_pipeline(const PipelineOptions& o) {
      << " |\n";
   md << "| drift fit (" << form << ") | u = " << drift_expression(chosen) << " (rms residual "
      << sci(chosen.rms) << ", " << chosen.points << " points) |\n";
+  if (e.geometry != "pile")
+    md << "| closure wall condition (eq. 2.6) | alpha = " << wall.alpha << ": " << wall.reason
+       << " |\n";
   md << "| diffusivity D_x | " << fixed(D, 3) << " d_p" << (D_closure != D ? " (closure used 1.41)" : "")
      << " |\n";
   if (!e.planar) md << "| diffusivity D_y | " << fixed(D_y, 3) << " d_p |\n";

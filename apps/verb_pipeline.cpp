@@ -25,6 +25,8 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
   --threads T         total threads (default OMP_NUM_THREADS or all cores)
   --drift-form F      linear | sinh | power | exponential (default: pile power, bumpy silo
                       sinh, smooth silo linear, cylindrical silo exponential)
+  --wall-alpha A      the closure's alpha at silo walls (eq. 2.6; default: -1 frictionless,
+                      0 frictional, -1 where the fitted drift points away from the wall)
   --bin B             analysis bin size, d_p (default 2)
   --walks N           Monte-Carlo walks per start particle (default 20)
   --seed S            seed of the walks (default 1)
@@ -53,6 +55,8 @@ int verb_pipeline(const Args& args) {
       o.threads = static_cast<int>(c.integer(1));
     } else if (c.is("--drift-form")) {
       o.drift_form = c.value();
+    } else if (c.is("--wall-alpha")) {
+      o.wall_alpha = c.number();  // finite: parse_number rejects inf and nan
     } else if (c.is("--bin")) {
       o.analysis.bin = c.number();
       if (!(o.analysis.bin > 0)) throw std::invalid_argument("--bin must be > 0");

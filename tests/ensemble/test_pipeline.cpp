@@ -2,10 +2,12 @@
 // balances, counts), every output present and readable, and a rerun that redoes nothing.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -84,6 +86,14 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   CHECK(rho_g > 0.5 * 4 / M_PI);
   CHECK(rho_g < 0.91 * 4 / M_PI * 1.1);
   CHECK(s["drift_form"] == "sinh");  // bumpy silo: eq. 2.8a
+  {
+    // frictional walls: the paper's alpha = 0 where the fitted drift at the wall (x = 5)
+    // points at it, else -1 (alpha = 0 would have the wall pull the grains down)
+    const auto p = s["drift_params"];
+    const double u_wall = p[0].get<double>() * std::sinh(p[1].get<double>() * 5.0);
+    CHECK(s["wall_alpha"].get<double>() == (u_wall >= 0 ? 0.0 : -1.0));
+    CHECK(s["wall_alpha_reason"].get<std::string>().find("frictional walls") == 0);
+  }
   bool compared_base = false;
   for (const auto& r : s["closure_vs_dem"])
     if (r["quantity"] == "base_sigma_zz") compared_base = r["points"].get<int>() > 0;
@@ -159,6 +169,45 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   REQUIRE(test::wait_exit(test::spawn(args, log3)) == 0);
   const std::string third = test::read_text(log3);
   CHECK(third.find("[analyse] 2 static states") != std::string::npos);
+
+  // --wall-alpha A: the analysis is up to date, the closure takes A (eq. 2.6: the walls carry
+  // sigma_xz = (1 + A) u sigma_zz); at A = -1 they carry nothing and the base the whole weight
+  const auto closure_loads = [&] {
+    std::map<std::string, double> loads;
+    std::istringstream csv(test::read_text(out + "/closure/closure_summary.csv"));
+    std::string line;
+    while (std::getline(csv, line)) {
+      const auto comma = line.find(',');
+      if (comma != std::string::npos && line != "key,value")
+        loads[line.substr(0, comma)] = std::stod(line.substr(comma + 1));
+    }
+    return loads;
+  };
+  args.insert(args.end(), {"--no-run", "--wall-alpha", "0.5"});
+  for (const char* alpha : {"0.5", "-1"}) {
+    args.back() = alpha;
+    const std::string log4 = dir + "/alpha_" + alpha + ".log";
+    REQUIRE(test::wait_exit(test::spawn(args, log4)) == 0);
+    const std::string text = test::read_text(log4);
+    INFO(text);
+    CHECK(text.find("[analyse] up to date") != std::string::npos);
+    CHECK(text.find("wall condition alpha = " + std::string(alpha) + ": given (--wall-alpha)") !=
+          std::string::npos);
+    const double a = std::stod(alpha);
+    CHECK(json::parse(test::read_text(out + "/closure/closure.json"))["geometry"]["wall_alpha"] ==
+          a);
+    CHECK(json::parse(test::read_text(out + "/pipeline_summary.json"))["wall_alpha"] == a);
+    auto loads = closure_loads();
+    REQUIRE(loads.count("weight") == 1);
+    const double walls = loads["wall_load_left"] + loads["wall_load_right"];
+    if (a == -1) {
+      // a sum of fluxes that vanish exactly: zero to round-off of the weight
+      CHECK(std::fabs(walls) < 1e-12 * loads["weight"]);
+      CHECK(loads["base_load"] == doctest::Approx(loads["weight"]).epsilon(1e-12));
+    } else {
+      CHECK(std::fabs(walls) > 1e-6 * loads["weight"]);  // the fitted u is not 0 at the walls
+    }
+  }
 }
 
 TEST_CASE("pipeline: a bad experiment is rejected before anything is written") {
