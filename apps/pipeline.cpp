@@ -648,19 +648,37 @@ int run_pipeline(const PipelineOptions& o) {
   }
   {
     json fj = json::object();
-    for (const auto& f : fits)
+    for (const auto& f : fits) {
       fj[f.form] = {{"params", f.params}, {"rms", f.rms}, {"points", f.points}, {"scale_R", R}};
+      if (f.search_hi > f.search_lo) {
+        fj[f.form]["b_search_range"] = {f.search_lo, f.search_hi};
+        fj[f.form]["b_at_search_bound"] = f.at_search_bound;
+      }
+    }
     json prof_j = {{"coordinate", prof.c}, {"u", prof.u}};
     ensemble::write_text_atomically(
         (dir / "drift_fits.json").string(),
-        json({{"chosen", form}, {"fits", fj}, {"profile", prof_j}, {"D_x", D}, {"D_y", D_y},
-              {"forms", "linear: a x; sinh: A sinh(b x); power: A (x/R)^b; exponential: A + B exp(b x); "
-                        "cubic: a s + b s^2 + c s^3, s = x / R_z (fitted on every bin)"}})
+        json({{"chosen", form},
+              {"fits", fj},
+              {"profile", prof_j},
+              {"D_x", D},
+              {"D_y", D_y},
+              {"forms",
+               "linear: a x; sinh: A sinh(b x); power: A (x/R)^b; exponential: A + B exp(b x); "
+               "cubic: a s + b s^2 + c s^3, s = x / R_z (fitted on every bin)"}})
                 .dump(1) +
             "\n");
   }
   std::printf("pipeline: [fit] u = %s (rms %.3g over %d points); D_x = %.3f\n",
               drift_expression(chosen).c_str(), chosen.rms, chosen.points, D);
+  // what a fit whose b ran to the end of its range says, where it says it (stdout, summary.md)
+  std::string bound_note;
+  if (chosen.at_search_bound)
+    bound_note = "b ran to the end of its search range (" + brief(chosen.search_lo) + ".." +
+                 brief(chosen.search_hi) +
+                 "): the form does not describe this profile, and its values between the last "
+                 "bin and the wall are an extrapolation";
+  if (!bound_note.empty()) std::printf("pipeline: [fit] warning: %s\n", bound_note.c_str());
 
   const fs::path cdir = dir / "closure";
   fs::create_directories(cdir);
@@ -833,7 +851,8 @@ int run_pipeline(const PipelineOptions& o) {
   md << "| rho g for the closure (weight / volume under the mean surface) | " << fixed(surf.rho_g, 4)
      << " |\n";
   md << "| drift fit (" << form << ") | u = " << drift_expression(chosen) << " (rms residual "
-     << sci(chosen.rms) << ", " << chosen.points << " points) |\n";
+     << sci(chosen.rms) << ", " << chosen.points << " points)"
+     << (bound_note.empty() ? "" : "; warning: " + bound_note) << " |\n";
   if (e.geometry != "pile")
     md << "| closure wall condition (eq. 2.6) | alpha = " << wall.alpha << ": " << wall.reason
        << " |\n";

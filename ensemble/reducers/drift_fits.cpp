@@ -141,6 +141,10 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
     res = linear_ls(d, basis(b), p);
     fit.params = p;
     fit.params.push_back(b);
+    fit.search_lo = lo;
+    fit.search_hi = hi;
+    // golden() stops within 1e-10 (1 + |a|) of a minimum: one at an end lies that close to it
+    fit.at_search_bound = b - lo < 1e-8 * (1 + lo) || hi - b < 1e-8 * (1 + hi);
   } else {
     throw std::runtime_error("unknown drift form '" + form +
                              "' (linear, sinh, power, cubic, exponential)");

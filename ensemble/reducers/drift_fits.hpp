@@ -17,6 +17,11 @@ struct DriftFit {
                                // exponential: A, B, b
   double rms = 0;              // weighted root-mean-square residual over the points used
   int points = 0;
+  // the nonlinear parameter b ended at an end of its search range (sinh, exponential: 1e-4..1;
+  // power: 0.01..3): the form does not describe these data, and its values beyond the
+  // points are not to be trusted
+  bool at_search_bound = false;
+  double search_lo = 0, search_hi = 0;
 };
 
 // Points of a drift field: lateral coordinate, height, drift and weight (the bin's step count).

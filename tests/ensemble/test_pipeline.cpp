@@ -93,6 +93,14 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
     const double u_wall = p[0].get<double>() * std::sinh(p[1].get<double>() * 5.0);
     CHECK(s["wall_alpha"].get<double>() == (u_wall >= 0 ? 0.0 : -1.0));
     CHECK(s["wall_alpha_reason"].get<std::string>().find("frictional walls") == 0);
+    // a fit whose b ran to an end of its range says so, in drift_fits.json and summary.md
+    const json f = json::parse(test::read_text(out + "/drift_fits.json"))["fits"]["sinh"];
+    const auto range = f["b_search_range"];
+    const double b = p[1].get<double>();
+    const bool at_end = b - range[0].get<double>() < 1e-6 || range[1].get<double>() - b < 1e-6;
+    CHECK(f["b_at_search_bound"].get<bool>() == at_end);
+    CHECK((test::read_text(out + "/summary.md").find("b ran to the end of its search range") !=
+           std::string::npos) == at_end);
   }
   bool compared_base = false;
   for (const auto& r : s["closure_vs_dem"])

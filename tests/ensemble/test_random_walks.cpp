@@ -248,6 +248,14 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
     CHECK(drift_value(fp, r[q], 90) == doctest::Approx(pw[q]).epsilon(1e-4));
     CHECK(drift_value(fe, rr[q]) == doctest::Approx(ex[q]).epsilon(1e-4));
   }
+  for (const auto* f : {&fs, &fp, &fe}) CHECK_FALSE(f->at_search_bound);
+  // a profile flat but for a jump at its last point wants an ever faster exponential: b
+  // stops at the top of its range, and the fit says so
+  std::vector<double> c5 = {1, 3, 5, 7, 9}, u5 = {-0.05, -0.05, -0.05, -0.05, -0.3};
+  const auto step = fit_drift("exponential", c5, u5);
+  CHECK(step.params[2] == doctest::Approx(1.0));
+  CHECK(step.at_search_bound);
+  CHECK(step.search_hi == 1.0);
   const DriftFit cubic{"cubic", {0.32, 0.3, -0.44}, 0, 0};
   CHECK(drift_value(cubic, 15, 30) == doctest::Approx(0.32 * 0.5 + 0.3 * 0.25 - 0.44 * 0.125));
   CHECK_THROWS_WITH_AS(drift_value(DriftFit{"sinh", {0.17}, 0, 0}, 1.0),
