@@ -696,6 +696,26 @@ double mobile_kinetic_energy(const Particles& p, bool translational_only) {
   return e;
 }
 
+EnergyHolder most_energetic(const Particles& p) {
+  double total = 0, best = -1, best_rot = 0;
+  EnergyHolder h;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & kFrozen) continue;
+    const auto [tr, rot] = Simulation::kinetic_energy(p, i);
+    total += tr + rot;
+    if (tr + rot > best) {
+      best = tr + rot;
+      best_rot = rot;
+      h.index = i;
+    }
+  }
+  if (best > 0 && total > 0) {
+    h.share = best / total;
+    h.rotational_share = best_rot / best;
+  }
+  return h;
+}
+
 std::size_t mobile_count(const Particles& p) {
   std::size_t c = 0;
   for (auto f : p.flags) c += !(f & kFrozen);

@@ -73,6 +73,17 @@ struct DynamicState {
 double mobile_kinetic_energy(const Particles& p, bool translational_only = false);
 std::size_t mobile_count(const Particles& p);
 
+// The mobile particle holding the most kinetic energy, and its share: where one grain holds
+// nearly all of it, the static test waits on that grain, not on the packing (a grain
+// spinning about the line of two nearly opposite contacts is undamped with gamma_t = 0 and
+// no rolling or twisting resistance; docs/DEPOSITION.md).
+struct EnergyHolder {
+  std::size_t index = 0;
+  double share = 0;             // of the mobile particles' total kinetic energy (0: none)
+  double rotational_share = 0;  // of its own kinetic energy
+};
+EnergyHolder most_energetic(const Particles& p);
+
 class Simulation {
  public:
   Simulation(SimulationConfig config, Particles particles);

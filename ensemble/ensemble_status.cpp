@@ -82,6 +82,12 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
     r.grains = static_cast<std::int64_t>(core::mobile_count(c.particles));
     const double e = core::mobile_kinetic_energy(c.particles, s.translational_only);
     r.ke_per_grain = r.grains > 0 ? e / static_cast<double>(r.grains) : 0.0;
+    const auto top = core::most_energetic(c.particles);
+    if (top.share > 0) {
+      r.top_grain_id = c.particles.id[top.index];
+      r.top_grain_share = top.share;
+      r.top_grain_rotational_share = top.rotational_share;
+    }
     r.message = c.progress.message;
   } catch (const std::exception& e) {
     // being replaced as we read it is not possible (checkpoints are renamed into place), so
@@ -187,6 +193,10 @@ nlohmann::json to_json(const EnsembleStatus& s) {
       o["wall_seconds"] = r.wall_seconds;
     }
     if (r.ke_per_grain >= 0) o["ke_per_grain"] = r.ke_per_grain;
+    if (r.top_grain_id >= 0)
+      o["most_energetic_grain"] = {{"id", r.top_grain_id},
+                                   {"share", r.top_grain_share},
+                                   {"rotational_share", r.top_grain_rotational_share}};
     if (r.checkpoint_age >= 0) o["checkpoint_age_seconds"] = r.checkpoint_age;
     if (!r.message.empty()) o["message"] = r.message;
     rows.push_back(o);
@@ -222,9 +232,17 @@ std::string format_status(const EnsembleStatus& s) {
     char ke[32] = "";
     if (r.ke_per_grain >= 0) std::snprintf(ke, sizeof ke, "%.2e", r.ke_per_grain);
     std::string note;
-    if (r.has_checkpoint)
+    if (r.has_checkpoint) {
       note = "checkpoint written " + seconds_text(r.checkpoint_age) + " ago";
-    else if (r.kind == Kind::not_static)
+      // one grain holding most of the energy: the static test waits on it, not on the packing
+      if (r.top_grain_id >= 0 && r.top_grain_share >= 0.5) {
+        char h[160];
+        std::snprintf(h, sizeof h, "; %.4g %% of the energy in grain id %lld (%.0f %% rotational)",
+                      100 * r.top_grain_share, static_cast<long long>(r.top_grain_id),
+                      100 * r.top_grain_rotational_share);
+        note += h;
+      }
+    } else if (r.kind == Kind::not_static)
       note = r.message;
     std::snprintf(b, sizeof b, "%6lld  %-11s %10.2f %11lld %7lld %8lld %9s %9s  %s\n",
                   static_cast<long long>(r.index), to_string(r.kind), r.time,

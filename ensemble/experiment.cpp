@@ -292,27 +292,15 @@ double static_energy_per_grain(const Experiment& e, const core::Simulation& sim)
 }
 
 // Which grain holds the most kinetic energy, for the message of a run that ended not
-// static: a single grain often holds the criterion open (one caged between two nearly
-// opposite contacts spins about the line through them, an undamped mode of a contact law
-// with gamma_t = 0 and no rolling or twisting resistance; docs/DEPOSITION.md).
+// static: a single grain often holds the criterion open (core::most_energetic).
 std::string most_energetic_grain(const core::Particles& p) {
-  double total = 0, best = -1, best_rot = 0;
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.flags[i] & core::kFrozen) continue;
-    const auto [tr, rot] = core::Simulation::kinetic_energy(p, i);
-    total += tr + rot;
-    if (tr + rot > best) {
-      best = tr + rot;
-      best_rot = rot;
-      k = i;
-    }
-  }
-  if (best <= 0 || total <= 0) return "";
+  const auto h = core::most_energetic(p);
+  if (h.share <= 0) return "";
+  const std::size_t k = h.index;
   std::ostringstream m;
   m.precision(3);
-  m << "; " << 100 * best / total << " % of it in grain id " << p.id[k] << " at (" << p.x[k] << ", "
-    << p.y[k] << ", " << p.z[k] << "), " << 100 * best_rot / best << " % of that rotational";
+  m << "; " << 100 * h.share << " % of it in grain id " << p.id[k] << " at (" << p.x[k] << ", "
+    << p.y[k] << ", " << p.z[k] << "), " << 100 * h.rotational_share << " % of that rotational";
   return m.str();
 }
 // The end of the message of a run that lost grains below the box (nothing where a base

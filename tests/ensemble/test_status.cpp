@@ -87,14 +87,19 @@ TEST_CASE("status: static, paused, running, unreadable and not started, each fro
   CHECK(s.rows[1].time == c.dynamic.time);
   CHECK(s.rows[1].time >= 1.0);
   CHECK(s.rows[1].inserted == c.depositor.inserted);
-  double e = 0;
-  std::int64_t n = 0;
+  double e = 0, top = -1, top_rot = 0;
+  std::int64_t n = 0, top_id = -1;
   for (std::size_t i = 0; i < c.particles.size(); ++i) {
     if (c.particles.flags[i] & core::kFrozen) continue;
     const auto k = core::Simulation::kinetic_energy(c.particles, i);
     e += k[0] + k[1];
     ++n;
+    if (k[0] + k[1] > top) top = k[0] + k[1], top_rot = k[1], top_id = c.particles.id[i];
   }
+  // the grain holding the most energy, and its shares
+  CHECK(s.rows[1].top_grain_id == top_id);
+  CHECK(s.rows[1].top_grain_share == doctest::Approx(top / e).epsilon(1e-14));
+  CHECK(s.rows[1].top_grain_rotational_share == doctest::Approx(top_rot / top).epsilon(1e-14));
   CHECK(s.rows[1].grains == n);
   CHECK(s.rows[1].ke_per_grain == doctest::Approx(e / static_cast<double>(n)).epsilon(1e-14));
   CHECK(s.rows[1].ke_per_grain > j["stop"]["threshold"].get<double>());  // still falling at t = 1
@@ -118,6 +123,7 @@ TEST_CASE("status: static, paused, running, unreadable and not started, each fro
   CHECK(r["counts"]["not started"] == 1);
   CHECK(r["per_realisation"][1]["time"].get<double>() == c.dynamic.time);
   CHECK(r["per_realisation"][1]["from"] == "checkpoint");
+  CHECK(r["per_realisation"][1]["most_energetic_grain"]["id"] == top_id);
   const std::string table_log = base + "/status.txt";
   REQUIRE(test::run_forceline({"status", out}, table_log) == 0);
   const std::string table = test::read_text(table_log);
