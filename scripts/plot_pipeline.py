@@ -236,6 +236,9 @@ def read_summary(path):
         return {r["key"]: float(r["value"]) for r in csv.DictReader(f)}
 
 
+JANSSEN_MAX_LENGTH = 1e4  # d_p: the end of the fit's grid of lengths
+
+
 def janssen_fit(depth, value, err):
     """Least-squares fit of Janssen's form sigma_inf (1 - exp(-depth / lam)) to the DEM's
     layer means, weighted by 1 / stderr^2 (a point without a positive error is left out; all
@@ -251,7 +254,7 @@ def janssen_fit(depth, value, err):
     if not np.any(w > 0):
         w = np.ones_like(v)
     best = None
-    for lam in np.geomspace(0.5, 1e4, 4000):
+    for lam in np.geomspace(0.5, JANSSEN_MAX_LENGTH, 4000):
         g = 1.0 - np.exp(-dd / lam)
         s_inf = np.sum(w * g * v) / np.sum(w * g * g)
         r = np.sum(w * (v - s_inf * g) ** 2)
@@ -281,8 +284,14 @@ def silo_stress(mean, cdepth, csum, fill_height, n_states, save):
     fit = janssen_fit(depth[inside], value[inside], err[inside])
     if fit is not None:
         s_inf, lam = fit
-        ax.plot(dz, s_inf * (1 - np.exp(-dz / lam)), "--", color="tab:green",
-                label=rf"Janssen fit: {s_inf:.3g} (1 - exp(-depth / {lam:.3g}))")
+        if lam >= 0.999 * JANSSEN_MAX_LENGTH:
+            # the best length is the grid's last: no saturation over this depth, the fit is a
+            # straight line of slope s_inf / lam, and s_inf and lam alone mean nothing
+            label = (f"Janssen fit: no saturation (length at the fit's limit, "
+                     f"{JANSSEN_MAX_LENGTH:.0e}); slope {s_inf / lam:.3g}")
+        else:
+            label = rf"Janssen fit: {s_inf:.3g} (1 - exp(-depth / {lam:.3g}))"
+        ax.plot(dz, s_inf * (1 - np.exp(-dz / lam)), "--", color="tab:green", label=label)
     top = np.nanmax(value[inside]) if np.any(inside) else 1.0
     ax.set_ylim(0, 1.5 * top)
     ax.set_xlim(0, dmax)
