@@ -18,6 +18,7 @@
 
 #include "closure/comparison.hpp"
 #include "closure/config.hpp"
+#include "closure/expression.hpp"
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/ensemble_runner.hpp"
@@ -138,11 +139,17 @@ bool axisymmetric(const ensemble::Experiment& e) {
 
 // Lateral extent: the deletion radius of a pile, the side walls' inner planes of a silo, the
 // outer cylinder of a cylindrical silo.
+// A cylindrical silo's own wall: the cylinder without a lower end (a lifted tube has one).
+const core::Wall* outer_cylinder(const ensemble::Experiment& e) {
+  for (const auto& w : e.model.walls)
+    if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) return &w;
+  return nullptr;
+}
+
 double lateral_extent(const ensemble::Experiment& e) {
   if (e.deletion && e.deletion->radial) return e.deletion->radius;
   if (!e.side_walls.empty()) return std::fabs(e.side_walls.front().inner - e.axis_x);
-  for (const auto& w : e.model.walls)
-    if (w.kind == core::WallKind::cylinder && !std::isfinite(w.zlo)) return w.radius;
+  if (const auto* c = outer_cylinder(e)) return c->radius;
   for (const auto& w : e.model.walls)
     if (w.kind == core::WallKind::plane && w.axis == 0) return std::fabs(w.position - e.axis_x);
   return 0.5 * e.model.box.length(0);
@@ -164,6 +171,10 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 
 }  // namespace
 
+namespace {
+std::string drift_expression(const DriftFit& f);  // the fit as the closure's expression
+}  // namespace
+
 WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& fit,
                                  double override_alpha) {
   WallCondition w;
@@ -178,9 +189,8 @@ WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& 
   }
   bool frictionless = false;
   if (e.geometry == "cylindrical_silo") {
-    for (const auto& wall : e.model.walls)
-      if (wall.kind == core::WallKind::cylinder && !std::isfinite(wall.zlo))
-        frictionless = wall.mu == 0.0;
+    const auto* c = outer_cylinder(e);
+    frictionless = c && c->mu == 0.0;
   } else {
     frictionless = smooth_side_walls(e);
   }
@@ -189,8 +199,11 @@ WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& 
     w.reason = "frictionless walls: no shear";
     return w;
   }
+  // the drift at the wall as the closure will read it: its own expression of the fit
   const double R = lateral_extent(e);
-  w.u_wall = ensemble::reducers::drift_value(fit, R, R);
+  closure::Variables at_wall;
+  at_wall.x = at_wall.R = at_wall.Rz = R;
+  w.u_wall = closure::Expression(drift_expression(fit))(at_wall);
   char b[320];
   if (w.u_wall >= 0) {
     w.alpha = 0;

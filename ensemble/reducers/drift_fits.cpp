@@ -163,35 +163,4 @@ DriftFit fit_drift(const std::string& form, const std::vector<double>& c,
   return fit_drift(form, pts, [scale](double) { return scale; });
 }
 
-double drift_value(const DriftFit& f, double c, double scale) {
-  const auto& p = f.params;
-  const auto need = [&](std::size_t n) {
-    if (p.size() != n)
-      throw std::invalid_argument("drift fit '" + f.form + "': expected " + std::to_string(n) +
-                                  " parameters, got " + std::to_string(p.size()));
-  };
-  if (f.form == "linear") {
-    need(1);
-    return p[0] * c;
-  }
-  if (f.form == "sinh") {
-    need(2);
-    return p[0] * std::sinh(p[1] * c);
-  }
-  if (f.form == "power") {
-    need(2);
-    return p[0] * std::pow(c / scale, p[1]);
-  }
-  if (f.form == "exponential") {
-    need(3);
-    return p[0] + p[1] * std::exp(p[2] * c);
-  }
-  if (f.form == "cubic") {
-    need(3);
-    const double s = c / scale;
-    return s * (p[0] + s * (p[1] + s * p[2]));
-  }
-  throw std::invalid_argument("unknown drift form '" + f.form + "'");
-}
-
 }  // namespace forceline::ensemble::reducers

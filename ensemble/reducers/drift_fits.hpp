@@ -39,8 +39,4 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
 DriftFit fit_drift(const std::string& form, const std::vector<double>& c,
                    const std::vector<double>& u, double scale = 1.0);
 
-// The fitted drift at lateral coordinate c; `scale` as in the fit: R for the power law, R_z
-// at c's height for the cubic (unused by the other forms).
-double drift_value(const DriftFit& fit, double c, double scale = 1.0);
-
 }  // namespace forceline::ensemble::reducers

@@ -238,16 +238,6 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
   CHECK(fe.params[1] == doctest::Approx(6.6e-4).epsilon(1e-4));
   CHECK(fe.params[2] == doctest::Approx(0.148).epsilon(1e-5));
   CHECK(fe.rms < 1e-8);
-  // drift_value reads a fit back (the pipeline takes the drift at a silo's wall from it): on
-  // the forms' own points it gives their values to the parameters' ~1e-5
-  for (std::size_t q = 0; q < x.size(); ++q) {
-    CHECK(drift_value(fl, x[q]) == doctest::Approx(lin[q]).epsilon(1e-9));
-    CHECK(drift_value(fs, x[q]) == doctest::Approx(sh[q]).epsilon(1e-4));
-  }
-  for (std::size_t q = 0; q < r.size(); ++q) {
-    CHECK(drift_value(fp, r[q], 90) == doctest::Approx(pw[q]).epsilon(1e-4));
-    CHECK(drift_value(fe, rr[q]) == doctest::Approx(ex[q]).epsilon(1e-4));
-  }
   for (const auto* f : {&fs, &fp, &fe}) CHECK_FALSE(f->at_search_bound);
   // a profile flat but for a jump at its last point wants an ever faster exponential: b
   // stops at the top of its range, and the fit says so
@@ -256,10 +246,6 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
   CHECK(step.params[2] == doctest::Approx(1.0));
   CHECK(step.at_search_bound);
   CHECK(step.search_hi == 1.0);
-  const DriftFit cubic{"cubic", {0.32, 0.3, -0.44}, 0, 0};
-  CHECK(drift_value(cubic, 15, 30) == doctest::Approx(0.32 * 0.5 + 0.3 * 0.25 - 0.44 * 0.125));
-  CHECK_THROWS_WITH_AS(drift_value(DriftFit{"sinh", {0.17}, 0, 0}, 1.0),
-                       "drift fit 'sinh': expected 2 parameters, got 1", std::invalid_argument);
 }
 
 namespace {
