@@ -137,8 +137,6 @@ bool axisymmetric(const ensemble::Experiment& e) {
   return (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
 }
 
-// Lateral extent: the deletion radius of a pile, the side walls' inner planes of a silo, the
-// outer cylinder of a cylindrical silo.
 // A cylindrical silo's own wall: the cylinder without a lower end (a lifted tube has one).
 const core::Wall* outer_cylinder(const ensemble::Experiment& e) {
   for (const auto& w : e.model.walls)
@@ -146,6 +144,8 @@ const core::Wall* outer_cylinder(const ensemble::Experiment& e) {
   return nullptr;
 }
 
+// Lateral extent: the deletion radius of a pile, the side walls' inner planes of a silo, the
+// outer cylinder of a cylindrical silo.
 double lateral_extent(const ensemble::Experiment& e) {
   if (e.deletion && e.deletion->radial) return e.deletion->radius;
   if (!e.side_walls.empty()) return std::fabs(e.side_walls.front().inner - e.axis_x);
@@ -171,9 +171,40 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 
 }  // namespace
 
+// The paper's form of the drift for each geometry (eqs. 2.7-2.9).
+std::string drift_form_for(const ensemble::Experiment& e) {
+  if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
+  if (e.geometry == "cylindrical_silo") return "exponential";
+  if (e.geometry == "silo") return smooth_side_walls(e) ? "linear" : "sinh";
+  return "linear";
+}
+
 namespace {
-std::string drift_expression(const DriftFit& f);  // the fit as the closure's expression
-}  // namespace
+
+std::string drift_expression(const DriftFit& f) {
+  const auto& p = f.params;
+  if (f.form == "linear") return num(p[0]) + "*x";
+  if (f.form == "sinh") return num(p[0]) + "*sinh(" + num(p[1]) + "*x)";
+  if (f.form == "power") return num(p[0]) + "*(x/R)^" + num(p[1]);
+  if (f.form == "exponential") return num(p[0]) + "+" + num(p[1]) + "*exp(" + num(p[2]) + "*x)";
+  if (f.form == "cubic") {  // s = x / Rz, Rz the closure's lateral extent at the depth (0 at
+                            // the apex, where x = 0 too: the 1e-300 makes s = 0 there)
+    const std::string s = "(x/(Rz+1e-300))";
+    return num(p[0]) + "*" + s + "+" + num(p[1]) + "*" + s + "^2+" + num(p[2]) + "*" + s + "^3";
+  }
+  throw std::runtime_error("no closure expression for the drift form '" + f.form + "'");
+}
+
+// The closure's condition at a silo's side walls, eq. 2.6: alpha = -D dsigma_zz/dx / (u
+// sigma_zz) there, so the wall carries sigma_xz = (1 + alpha) u sigma_zz. Frictionless walls:
+// alpha = -1 (no shear). Frictional walls: the paper's alpha = 0 (no diffusive flux), unless
+// the fitted drift at the wall points away from it: then alpha = 0 would have the wall pull
+// the grains down (sigma_xz < 0), and alpha = -1, the least it can carry, is taken.
+// `override_alpha` (finite: --wall-alpha) wins. Piles have no side walls: alpha is unused.
+struct WallCondition {
+  double alpha = 0;
+  std::string reason;
+};
 
 WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& fit,
                                  double override_alpha) {
@@ -203,12 +234,12 @@ WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& 
   const double R = lateral_extent(e);
   closure::Variables at_wall;
   at_wall.x = at_wall.R = at_wall.Rz = R;
-  w.u_wall = closure::Expression(drift_expression(fit))(at_wall);
+  const double u_wall = closure::Expression(drift_expression(fit))(at_wall);
   char b[320];
-  if (w.u_wall >= 0) {
+  if (u_wall >= 0) {
     w.alpha = 0;
     std::snprintf(b, sizeof b, "frictional walls: the paper's alpha = 0 (u at the wall %.3g)",
-                  w.u_wall);
+                  u_wall);
   } else {
     w.alpha = -1;
     std::snprintf(
@@ -216,34 +247,10 @@ WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& 
         "frictional walls, but the fitted drift at the wall points away from it (u = "
         "%.3g): alpha = 0 would have the wall pull the grains down; alpha = -1, no shear, "
         "the least it can carry",
-        w.u_wall);
+        u_wall);
   }
   w.reason = b;
   return w;
-}
-
-// The paper's form of the drift for each geometry (eqs. 2.7-2.9).
-std::string drift_form_for(const ensemble::Experiment& e) {
-  if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
-  if (e.geometry == "cylindrical_silo") return "exponential";
-  if (e.geometry == "silo") return smooth_side_walls(e) ? "linear" : "sinh";
-  return "linear";
-}
-
-namespace {
-
-std::string drift_expression(const DriftFit& f) {
-  const auto& p = f.params;
-  if (f.form == "linear") return num(p[0]) + "*x";
-  if (f.form == "sinh") return num(p[0]) + "*sinh(" + num(p[1]) + "*x)";
-  if (f.form == "power") return num(p[0]) + "*(x/R)^" + num(p[1]);
-  if (f.form == "exponential") return num(p[0]) + "+" + num(p[1]) + "*exp(" + num(p[2]) + "*x)";
-  if (f.form == "cubic") {  // s = x / Rz, Rz the closure's lateral extent at the depth (0 at
-                            // the apex, where x = 0 too: the 1e-300 makes s = 0 there)
-    const std::string s = "(x/(Rz+1e-300))";
-    return num(p[0]) + "*" + s + "+" + num(p[1]) + "*" + s + "^2+" + num(p[2]) + "*" + s + "^3";
-  }
-  throw std::runtime_error("no closure expression for the drift form '" + f.form + "'");
 }
 
 // ---- the surface stage: ensemble-mean free surface and the weight density --------------
@@ -822,13 +829,12 @@ int run_pipeline(const PipelineOptions& o) {
              {"closure_weight_balance", sol.balance_error()},
              {"realisation_wall_seconds", wall_total},
              {"figures", figures}};
-  if (e.geometry != "pile") {
-    pj["wall_alpha"] = wall.alpha;
-    pj["wall_alpha_reason"] = wall.reason;
-  }
   if (e.geometry == "pile") {
     pj["angle_of_repose"] = {mean_se(angle).first, mean_se(angle).second};
     pj["pile_kind"] = funnel_pile(e) ? "funnel" : "rained";
+  } else {
+    pj["wall_alpha"] = wall.alpha;
+    pj["wall_alpha_reason"] = wall.reason;
   }
   ensemble::write_text_atomically((dir / "pipeline_summary.json").string(), pj.dump(1) + "\n");
 
