@@ -187,6 +187,8 @@ std::string drift_expression(const DriftFit& f) {
   if (f.form == "sinh") return num(p[0]) + "*sinh(" + num(p[1]) + "*x)";
   if (f.form == "power") return num(p[0]) + "*(x/R)^" + num(p[1]);
   if (f.form == "exponential") return num(p[0]) + "+" + num(p[1]) + "*exp(" + num(p[2]) + "*x)";
+  if (f.form == "exponential_axis")
+    return num(p[0]) + "*x+" + num(p[1]) + "*(exp(" + num(p[2]) + "*x)-1)";
   if (f.form == "cubic") {  // s = x / Rz, Rz the closure's lateral extent at the depth (0 at
                             // the apex, where x = 0 too: the 1e-300 makes s = 0 there)
     const std::string s = "(x/(Rz+1e-300))";
@@ -489,10 +491,12 @@ int run_pipeline(const PipelineOptions& o) {
   const ensemble::Experiment e = ensemble::read_experiment(o.experiment);
   std::string form = o.drift_form.empty() ? drift_form_for(e) : o.drift_form;
   {
-    const std::vector<std::string> known = {"linear", "sinh", "power", "exponential", "cubic"};
+    const std::vector<std::string> known = {"linear",           "sinh", "power", "exponential",
+                                            "exponential_axis", "cubic"};
     if (std::find(known.begin(), known.end(), form) == known.end())
       throw std::invalid_argument(
-          "--drift-form: expected linear, sinh, power, exponential or cubic, got '" + form + "'");
+          "--drift-form: expected linear, sinh, power, exponential, exponential_axis or "
+          "cubic, got '" + form + "'");
     if (form == "cubic" && e.geometry != "pile")
       throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
   }
@@ -605,8 +609,9 @@ int run_pipeline(const PipelineOptions& o) {
   const DriftProfile prof = read_drift_profile(analysis, axisym);
   const double R = lateral_extent(e);
   std::vector<DriftFit> fits;
-  std::vector<std::string> forms = axisym ? std::vector<std::string>{"power", "exponential", "linear"}
-                                          : std::vector<std::string>{"linear", "sinh", "power"};
+  std::vector<std::string> forms =
+      axisym ? std::vector<std::string>{"power", "exponential", "exponential_axis", "linear"}
+             : std::vector<std::string>{"linear", "sinh", "power"};
   if (e.geometry == "pile") forms.push_back("cubic");
   std::vector<std::string> all_forms = forms;
   if (std::find(all_forms.begin(), all_forms.end(), form) == all_forms.end()) all_forms.push_back(form);
@@ -685,6 +690,7 @@ int run_pipeline(const PipelineOptions& o) {
               {"D_y", D_y},
               {"forms",
                "linear: a x; sinh: A sinh(b x); power: A (x/R)^b; exponential: A + B exp(b x); "
+               "exponential_axis: a x + B (exp(b x) - 1); "
                "cubic: a s + b s^2 + c s^3, s = x / R_z (fitted on every bin)"}})
                 .dump(1) +
             "\n");

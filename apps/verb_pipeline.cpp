@@ -23,8 +23,9 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
 
   --realisations N    ensemble size (default 1, or what DIR holds)
   --threads T         total threads (default OMP_NUM_THREADS or all cores)
-  --drift-form F      linear | sinh | power | exponential (default: pile power, bumpy silo
-                      sinh, smooth silo linear, cylindrical silo exponential)
+  --drift-form F      linear | sinh | power | exponential | exponential_axis | cubic
+                      (default: funnel pile power, rained pile cubic, bumpy silo sinh,
+                      smooth silo linear, cylindrical silo exponential)
   --wall-alpha A      the closure's alpha at silo walls (eq. 2.6; default: -1 frictionless,
                       0 frictional, -1 where the fitted drift points away from the wall)
   --bin B             analysis bin size, d_p (default 2)

@@ -121,7 +121,9 @@ def main():
     c = np.array(fits["profile"]["coordinate"], dtype=float)
     u = np.array(fits["profile"]["u"], dtype=float)
     ax.plot(c, u, "o", color="0.3", ms=4, label="random walks (depth-averaged)")
-    cc = np.linspace(max(1e-3, np.nanmin(c)), np.nanmax(c), 200) if len(c) else np.array([])
+    # axisymmetric fits drawn from the axis, where a drift must vanish
+    lo = 1e-3 if axisym else max(1e-3, np.nanmin(c)) if len(c) else 0
+    cc = np.linspace(lo, np.nanmax(c), 200) if len(c) else np.array([])
     for form, ff in fits["fits"].items():
         p, R = ff["params"], ff["scale_R"]
         if form == "linear":
@@ -139,6 +141,9 @@ def main():
         elif form == "exponential":
             y = p[0] + p[1] * np.exp(p[2] * cc)
             lab = f"exp: {p[0]:.3g} + {p[1]:.3g} exp({p[2]:.3g} x)"
+        elif form == "exponential_axis":
+            y = p[0] * cc + p[1] * np.expm1(p[2] * cc)
+            lab = f"exp, 0 on axis: {p[0]:.3g} x + {p[1]:.3g} (exp({p[2]:.3g} x) - 1)"
         else:
             continue
         chosen = form == fits["chosen"]

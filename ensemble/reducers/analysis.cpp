@@ -386,7 +386,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
       auto fits = drift.create_group("fits");
       std::vector<std::string> forms;
       if (g.axisymmetric)
-        forms = {"power", "exponential"};
+        forms = {"power", "exponential", "exponential_axis"};
       else
         forms = {"linear", "sinh"};
       const double R = std::max(1.0, g.c0 + g.nc * g.dc);
@@ -429,7 +429,8 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
       }
       fits.set_attribute("forms",
                          "linear: u = a c; sinh: u = A sinh(b c); power: u = A (r/R)^b; "
-                         "exponential: u = A + B exp(b r); cubic (piles, eq. 2.7b): u = a s + "
+                         "exponential: u = A + B exp(b r); exponential_axis: u = a r + B (exp(b r) "
+                         "- 1); cubic (piles, eq. 2.7b): u = a s + "
                          "b s^2 + c s^3, s = r / R_z (2-D: |x|, u folded); params in that order");
     }
     drift.set_attribute("depth_window", std::to_string(opt.depth_window_lo) + " H .. " +

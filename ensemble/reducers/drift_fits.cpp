@@ -123,7 +123,8 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
                      [](double s) { return s * s * s; }},
                     p);
     fit.params = p;
-  } else if (form == "sinh" || form == "power" || form == "exponential") {
+  } else if (form == "sinh" || form == "power" || form == "exponential" ||
+             form == "exponential_axis") {
     std::function<Basis(double)> basis;
     double lo = 1e-4, hi = 1.0;
     if (form == "sinh") {
@@ -132,9 +133,13 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
       lo = 0.01;
       hi = 3.0;
       basis = [](double b) { return Basis{[b](double x) { return std::pow(x, b); }}; };
-    } else {
+    } else if (form == "exponential") {
       basis = [](double b) {
         return Basis{[](double) { return 1.0; }, [b](double x) { return std::exp(b * x); }};
+      };
+    } else {  // eq. 2.9 with its constant traded for a linear term: zero on the axis
+      basis = [](double b) {
+        return Basis{[](double x) { return x; }, [b](double x) { return std::expm1(b * x); }};
       };
     }
     const double b = golden(lo, hi, [&](double bb) { return linear_ls(d, basis(bb), p); });
@@ -147,7 +152,7 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
     fit.at_search_bound = b - lo < 1e-8 * (1 + lo) || hi - b < 1e-8 * (1 + hi);
   } else {
     throw std::runtime_error("unknown drift form '" + form +
-                             "' (linear, sinh, power, cubic, exponential)");
+                             "' (linear, sinh, power, cubic, exponential, exponential_axis)");
   }
   fit.rms = std::sqrt(res / wsum);
   return fit;

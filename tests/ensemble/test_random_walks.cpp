@@ -238,7 +238,18 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
   CHECK(fe.params[1] == doctest::Approx(6.6e-4).epsilon(1e-4));
   CHECK(fe.params[2] == doctest::Approx(0.148).epsilon(1e-5));
   CHECK(fe.rms < 1e-8);
-  for (const auto* f : {&fs, &fp, &fe}) CHECK_FALSE(f->at_search_bound);
+  // the peripheral form made to vanish on the axis, a r + B (exp(b r) - 1): the paper's
+  // constant -0.1 traded for a linear term -0.1 / 20 that reaches it half way to the wall
+  std::vector<double> ea;
+  for (double v : rr) ea.push_back(-0.005 * v + 6.6e-4 * std::expm1(0.148 * v));
+  const auto fa = fit_drift("exponential_axis", rr, ea);
+  CHECK(fa.params[0] == doctest::Approx(-0.005).epsilon(1e-5));
+  CHECK(fa.params[1] == doctest::Approx(6.6e-4).epsilon(1e-5));
+  CHECK(fa.params[2] == doctest::Approx(0.148).epsilon(1e-5));
+  CHECK(fa.rms < 1e-8);
+  // the paper's own profile has u(0) = -0.1: the form that is 0 at r = 0 cannot match it
+  CHECK(fit_drift("exponential_axis", rr, ex).rms > 1e-3);
+  for (const auto* f : {&fs, &fp, &fe, &fa}) CHECK_FALSE(f->at_search_bound);
   // a profile flat but for a jump at its last point wants an ever faster exponential: b
   // stops at the top of its range, and the fit says so
   std::vector<double> c5 = {1, 3, 5, 7, 9}, u5 = {-0.05, -0.05, -0.05, -0.05, -0.3};
