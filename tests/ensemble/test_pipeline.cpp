@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "closure/expression.hpp"
 #include "ensemble/hdf5_file.hpp"
 #include "ensemble_support.hpp"
 
@@ -215,6 +216,33 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
     } else {
       CHECK(std::fabs(walls) > 1e-6 * loads["weight"]);  // the fitted u is not 0 at the walls
     }
+  }
+
+  // --drift-form exponential_axis: the closure's drift is the fitted a x + B (exp(b x) - 1),
+  // 0 on the centre line (the expression the pipeline writes, read back by the closure's
+  // parser, against the test's own evaluation of the parameters in drift_fits.json)
+  args.insert(args.end(), {"--drift-form", "exponential_axis"});
+  const std::string log5 = dir + "/exponential_axis.log";
+  REQUIRE(test::wait_exit(test::spawn(args, log5)) == 0);
+  INFO(test::read_text(log5));
+  CHECK(json::parse(test::read_text(out + "/pipeline_summary.json"))["drift_form"] ==
+        "exponential_axis");
+  const auto p =
+      json::parse(test::read_text(out + "/drift_fits.json"))["fits"]["exponential_axis"]["params"];
+  REQUIRE(p.size() == 3);
+  const double a = p[0].get<double>(), B = p[1].get<double>(), b = p[2].get<double>();
+  const closure::Expression u(
+      json::parse(test::read_text(out + "/closure/closure.json"))["drift"]["expression"]
+          .get<std::string>());
+  CHECK(u({}) == 0.0);
+  for (double x : {0.01, 1.0, 2.5, 5.0}) {
+    closure::Variables v;
+    v.x = x;
+    const double ref = a * x + B * std::expm1(b * x);
+    // parameters printed to 17 digits, and exp(b x) - 1 against expm1: each a few ulps of
+    // its term, so 1e-13 of the terms' size is a bound with room, not a fitted tolerance
+    CHECK(std::fabs(u(v) - ref) <=
+          1e-13 * (std::fabs(a * x) + std::fabs(B) * (std::exp(b * x) + 1)));
   }
 }
 
