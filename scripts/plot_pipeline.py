@@ -157,7 +157,10 @@ def main():
 
     # fig. 4: tractions
     wall = profile(a, "wall_shear")
-    has_wall = wall is not None and len(wall[0]) > 0 and np.nanmax(np.abs(wall[1])) > 0
+    # a silo: the closure has side walls (a pile's wall columns are NaN). Frictionless walls
+    # carry zero shear, and that zero, and the hydrostatic mean stress it gives, are shown
+    silo = cdepth is not None and bool(np.any(np.isfinite(cdepth["wall_shear_right"])))
+    has_wall = wall is not None and len(wall[0]) > 0 and (silo or np.nanmax(np.abs(wall[1])) > 0)
     ncol = 3 if has_wall else 2
     fig, axs = plt.subplots(1, ncol, figsize=(4.3 * ncol, 4))
     for ax, name, label in [(axs[0], "base_sigma_zz", r"base $\sigma_{zz}$"),
