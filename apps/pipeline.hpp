@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "ensemble/reducers/analysis.hpp"
@@ -31,6 +32,7 @@ struct PipelineOptions {
                             // the fitted drift (pipeline.cpp)
   bool figures = true;      // run the plotting script
   bool run = true;          // false (--no-run): analyse the finished realisations, run none
+  std::optional<double> max_time;  // `forceline run --max-time` for the run stage
   std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
   const std::atomic<bool>* stop = nullptr;
 };

@@ -29,6 +29,9 @@ bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
   --resume                     DIR must hold an ensemble; EXPERIMENT.json may be left out
   --checkpoint-every SIMTIME   checkpoint every SIMTIME of simulated time (default off)
   --checkpoint-wall SECONDS    checkpoint every SECONDS of wall time (default 600; 0 off)
+  --max-time T                 the time limit instead of the experiment's stop.max_time,
+                               for this run; realisations that ended not static at an
+                               earlier limit go on from there, as if it had never been
   --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N);
                                shards may share DIR; `forceline merge` joins them
   --restart-corrupt            a realisation whose checkpoint is unreadable starts again
@@ -71,6 +74,8 @@ int verb_run(const Args& args) {
     } else if (c.is("--checkpoint-wall")) {
       o.checkpoint_wall = c.number();
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
+    } else if (c.is("--max-time")) {
+      o.max_time = c.number();  // checked by the runner
     } else if (c.is("--shard")) {
       const std::string v = c.value();
       const auto slash = v.find('/');

@@ -407,11 +407,18 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   }
 
   core::Simulation& sim = runner->simulation();
+  // Stopped by the time limit: the checkpoint of this check point is kept, taken before the
+  // measures below record the contact network (which may rebuild the neighbour list and so
+  // reorder the particles), so that a later limit (--max-time) continues the run bitwise.
+  const bool keep_checkpoint = runner->progress().time_limited;
+  if (keep_checkpoint)
+    write_checkpoint(ckpt_path, make_checkpoint(*runner, prov, wall_before + seconds_since(t0)));
   const PackingReport m = measure_packing(e, sim);  // records the contact network too
   ParticleState s = capture_state(sim, e.planar);
   s.provenance = prov;
   s.is_static = res.is_static;
   s.message = res.message;
+  if (keep_checkpoint) s.message += "; its checkpoint is kept: rerun with --max-time T to go on";
   RunRecord& q = s.record;
   q.inserted = res.inserted;
   q.removed = res.removed;
@@ -430,7 +437,7 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   write_state(state_path, s);
   write_xdmf((dir / "state.xdmf").string(), state_path, s);
   std::error_code ec;
-  fs::remove(ckpt_path, ec);  // the state is safe: the checkpoint is no longer needed
+  if (!keep_checkpoint) fs::remove(ckpt_path, ec);  // the state is safe: no longer needed
   out.status = res.is_static ? Status::done : Status::not_static;
   out.message = res.message;
   char line[256];
@@ -656,6 +663,8 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   Experiment e = read_experiment(source);
   if (o.realisations == 0 || o.realisations < -1)
     throw std::invalid_argument("--realisations must be >= 1");
+  if (o.max_time && !(*o.max_time > 0 && std::isfinite(*o.max_time)))
+    throw std::invalid_argument("--max-time must be a positive number of time units");
 
   // The folder belongs to one experiment: the first process creates experiment.json,
   // every process compares it with its experiment.
@@ -678,6 +687,7 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
         "so the ensemble must continue with --threads-per-realisation " +
         ensemble_meta["threads_per_realisation"].dump());
   e.model.threads = threads_per;
+  if (o.max_time) e.max_time = *o.max_time;  // e.source keeps the experiment's: the same one
   std::int64_t n = o.realisations;
   if (n < 0) n = ensemble_meta.value("realisations", std::int64_t{1});
   if (ensemble_meta.contains("realisations"))
@@ -721,6 +731,14 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
       const ParticleState s = read_state(state);
       if (s.provenance.experiment != e.source || s.provenance.realisation != ks[q])
         throw h5::Error(state + ": belongs to another experiment or realisation");
+      // stopped short of a time limit raised since (--max-time), with the checkpoint it
+      // kept there: it goes on (and its state is replaced when it ends)
+      const bool go_on = !s.is_static && s.time < e.max_time - 0.5 * e.model.dt &&
+                         fs::exists(fs::path(realisation_dir(o.out, ks[q])) / "checkpoint.h5");
+      if (go_on) {
+        todo.push_back(static_cast<std::int64_t>(q));
+        continue;
+      }
       outcomes[q].status = RealisationOutcome::Status::skipped;
       outcomes[q].message = s.message;
     } catch (const std::exception& err) {

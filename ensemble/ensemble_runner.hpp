@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ struct EnsembleOptions {
   double checkpoint_every = 0;      // simulated time between checkpoints; 0: off
   double checkpoint_wall = 600;     // wall seconds between checkpoints; 0: off
   int shard = 1, shards = 1;        // run realisations k with k % shards == shard - 1
+  // the time limit instead of the experiment's stop.max_time, for this run only (> 0); a
+  // realisation that ended not static at an earlier limit continues from the checkpoint it
+  // kept there, bitwise as if it had never had that limit
+  std::optional<double> max_time;
   // Progress: one line per running realisation, redrawn (terminal) or log lines.
   std::FILE* progress = stderr;
   int progress_mode = -1;                   // -1: isatty(progress); 0: log lines; 1: terminal

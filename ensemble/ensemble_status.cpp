@@ -48,7 +48,9 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
   r.index = k;
   const fs::path rd = realisation_dir(dir, k);
   const fs::path state = rd / "state.h5", ckpt = rd / "checkpoint.h5";
-  if (fs::exists(state)) {
+  const bool running = locked_by_a_process(rd / ".lock");
+  // a realisation that ended not static and is being continued (--max-time) has both
+  if (fs::exists(state) && !(running && fs::exists(ckpt))) {
     try {
       const ParticleState st = read_state_header(state.string());
       r.kind = st.is_static ? Kind::static_state : Kind::not_static;
@@ -64,7 +66,6 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
     }
     return r;
   }
-  const bool running = locked_by_a_process(rd / ".lock");
   if (!fs::exists(ckpt)) {
     r.kind = running ? Kind::running : Kind::not_started;
     return r;

@@ -338,6 +338,14 @@ RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index, co
       progress_(std::move(progress)),
       resumed_(true) {
   check_steps_ = std::max<std::int64_t>(1, std::llround(e.check_interval / e.model.dt));
+  // stopped by an earlier time limit and resumed under a later one (`forceline run
+  // --max-time`): the run goes on from the check point it stopped at, as one that never
+  // had the earlier limit would have
+  if (progress_.finished && progress_.time_limited && sim_.time() < e.max_time) {
+    progress_.finished = false;
+    progress_.time_limited = false;
+    progress_.message.clear();
+  }
 }
 
 bool RealisationRunner::check() {
@@ -436,6 +444,7 @@ bool RealisationRunner::check() {
   if (t >= e_.max_time) {
     g.finished = true;
     g.is_static = false;
+    g.time_limited = true;
     std::ostringstream m;
     m << "time limit " << e_.max_time << " reached before the static state ("
       << (e_.static_translational_only ? "translational " : "") << "KE per particle " << last_ke_

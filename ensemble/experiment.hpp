@@ -87,6 +87,7 @@ struct RunProgress {
   std::int64_t removed = 0;      // deleted grains, the fallen ones included
   std::int64_t fallen = 0;       // grains removed below the box (core::remove_fallen_below_box)
   bool finished = false, is_static = false;
+  bool time_limited = false;  // finished by max_time: a later limit continues it
   std::string message;
 };
 

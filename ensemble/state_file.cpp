@@ -618,6 +618,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       g.set_attribute("fallen", p.fallen);
       g.set_attribute("finished", p.finished);
       g.set_attribute("is_static", p.is_static);
+      g.set_attribute("time_limited", p.time_limited);
       g.set_attribute("message", p.message);
     }
     close_pausing(f, tmp);
@@ -714,6 +715,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     p.fallen = g.has_attribute("fallen") ? g.integer_attribute("fallen") : 0;
     p.finished = g.integer_attribute("finished") != 0;
     p.is_static = g.integer_attribute("is_static") != 0;
+    // absent from the checkpoints written before a time limit could be raised (only
+    // running realisations had checkpoints then)
+    p.time_limited = g.has_attribute("time_limited") && g.integer_attribute("time_limited") != 0;
     p.message = g.string_attribute("message");
   }
   return c;

@@ -181,6 +181,63 @@ TEST_CASE(
                     doctest::Contains("holds a different experiment"));
 }
 
+TEST_CASE("stopped by a time limit, then run on with --max-time: bitwise the run without it") {
+  const std::string base = test::scratch("ens_max_time");
+  // the reference's experiment but for max_time: at t = 10 every realisation is still
+  // settling (they take ~25 time units), so each ends not static there
+  auto short_run = test::tiny_box();
+  short_run["stop"]["max_time"] = 10;
+  const std::string exp = test::write_json(base + "/tiny_box_t10.json", short_run);
+  const std::string out = base + "/out";
+  {
+    const auto rep = run(options(exp, out, 2));
+    CHECK(rep.not_static == kN);
+    for (int k = 0; k < kN; ++k) {
+      const auto s = ensemble::read_state(state_of(out, k));
+      CHECK_FALSE(s.is_static);
+      CHECK(s.time == doctest::Approx(10).epsilon(1e-3));  // the first check point at t >= 10
+      CHECK(contains(s.message, "time limit 10 reached"));
+      CHECK(contains(s.message, "--max-time"));
+      // the checkpoint of that check point is kept, and is the same step
+      REQUIRE(fs::exists(checkpoint_of(out, k)));
+      const auto c = ensemble::read_checkpoint(checkpoint_of(out, k));
+      CHECK(c.dynamic.step == s.step);
+      CHECK(c.progress.time_limited);
+    }
+  }
+  {
+    // the same command again: nothing to do, nothing rewritten
+    const auto before = fs::last_write_time(state_of(out, 0));
+    const auto rep = run(options(exp, out, 2));
+    CHECK(rep.skipped == kN);
+    CHECK(fs::last_write_time(state_of(out, 0)) == before);
+  }
+  {
+    // a limit no later than where they stopped continues nothing
+    auto o = options(exp, out, 2);
+    o.max_time = 10;
+    CHECK(run(o).skipped == kN);
+  }
+  {
+    // the reference's limit: each goes on from its checkpoint to the static state, the
+    // reference's to the bit (its experiment never had the limit at 10)
+    auto o = options(exp, out, 2);
+    o.max_time = test::tiny_box()["stop"]["max_time"].get<double>();
+    const auto rep = run(o);
+    CHECK(rep.ok());
+    CHECK(rep.done == kN);
+    check_same_ensemble(reference(), out);
+    for (int k = 0; k < kN; ++k) CHECK_FALSE(fs::exists(checkpoint_of(out, k)));
+  }
+  {
+    // refused before anything is written
+    auto o = options(exp, base + "/fresh", 2);
+    o.max_time = -1;
+    CHECK_THROWS_WITH(run(o), doctest::Contains("--max-time must be a positive number"));
+    CHECK_FALSE(fs::exists(base + "/fresh"));
+  }
+}
+
 TEST_CASE(
     "killed by SIGTERM and then by SIGKILL at random moments, resumed each time: bitwise "
     "identical") {
