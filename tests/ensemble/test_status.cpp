@@ -138,3 +138,32 @@ TEST_CASE("status: static, paused, running, unreadable and not started, each fro
   CHECK(test::run_forceline({"status", base}, bad_log) == 1);
   CHECK(test::read_text(bad_log).find(base + ": not an ensemble folder") != std::string::npos);
 }
+
+TEST_CASE(
+    "status: a realisation stopped by its time limit is not static, and running while "
+    "--max-time carries it on") {
+  const std::string base = test::scratch("status_max_time");
+  auto j = test::tiny_box();
+  j["stop"]["max_time"] = 5;  // still raining at t = 5
+  const std::string exp = test::write_json(base + "/tiny_box_t5.json", j);
+  const std::string out = base + "/out";
+  auto o = test::ensemble_options(exp, out, 1, 1);
+  REQUIRE(ensemble::run_ensemble(o).not_static == 1);
+  const std::string r0 = ensemble::realisation_dir(out, 0);
+  REQUIRE(fs::exists(r0 + "/checkpoint.h5"));  // kept for --max-time
+  using Kind = ensemble::RealisationStatus::Kind;
+  auto s = ensemble::ensemble_status(out);
+  CHECK(s.rows[0].kind == Kind::not_static);
+  CHECK(s.rows[0].message.find("--max-time") != std::string::npos);
+  // held by a process (this one's lock) with the state and the checkpoint there: being
+  // continued, so running, from the checkpoint
+  const int lock_fd = ::open((r0 + "/.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  REQUIRE(lock_fd >= 0);
+  REQUIRE(::flock(lock_fd, LOCK_EX | LOCK_NB) == 0);
+  s = ensemble::ensemble_status(out);
+  CHECK(s.rows[0].kind == Kind::running);
+  CHECK(s.rows[0].has_checkpoint);
+  CHECK(s.rows[0].time == ensemble::read_checkpoint(r0 + "/checkpoint.h5").dynamic.time);
+  ::close(lock_fd);
+  CHECK(ensemble::ensemble_status(out).rows[0].kind == Kind::not_static);
+}
