@@ -491,12 +491,10 @@ int run_pipeline(const PipelineOptions& o) {
   const ensemble::Experiment e = ensemble::read_experiment(o.experiment);
   std::string form = o.drift_form.empty() ? drift_form_for(e) : o.drift_form;
   {
-    const std::vector<std::string> known = {"linear",           "sinh", "power", "exponential",
-                                            "exponential_axis", "cubic"};
+    const auto& known = ensemble::reducers::drift_forms();
     if (std::find(known.begin(), known.end(), form) == known.end())
-      throw std::invalid_argument(
-          "--drift-form: expected linear, sinh, power, exponential, exponential_axis or "
-          "cubic, got '" + form + "'");
+      throw std::invalid_argument("--drift-form: expected one of " +
+                                  ensemble::reducers::drift_forms_text() + ", got '" + form + "'");
     if (form == "cubic" && e.geometry != "pile")
       throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
   }

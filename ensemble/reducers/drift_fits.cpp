@@ -87,6 +87,18 @@ double golden(double lo, double hi, const std::function<double(double)>& f) {
 
 }  // namespace
 
+const std::vector<std::string>& drift_forms() {
+  static const std::vector<std::string> forms = {"linear", "sinh",        "power",
+                                                 "cubic",  "exponential", "exponential_axis"};
+  return forms;
+}
+
+std::string drift_forms_text() {
+  std::string s;
+  for (const auto& f : drift_forms()) s += (s.empty() ? "" : ", ") + f;
+  return s;
+}
+
 DriftFit fit_drift(const std::string& form, const DriftPoints& points,
                    const std::function<double(double)>& scale_at) {
   const bool scaled = form == "power" || form == "cubic";
@@ -151,8 +163,7 @@ DriftFit fit_drift(const std::string& form, const DriftPoints& points,
     // golden() stops within 1e-10 (1 + |a|) of a minimum: one at an end lies that close to it
     fit.at_search_bound = b - lo < 1e-8 * (1 + lo) || hi - b < 1e-8 * (1 + hi);
   } else {
-    throw std::runtime_error("unknown drift form '" + form +
-                             "' (linear, sinh, power, cubic, exponential, exponential_axis)");
+    throw std::runtime_error("unknown drift form '" + form + "' (" + drift_forms_text() + ")");
   }
   fit.rms = std::sqrt(res / wsum);
   return fit;

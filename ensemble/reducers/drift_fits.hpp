@@ -32,6 +32,12 @@ struct DriftPoints {
   std::vector<double> c, z, u, weight;
 };
 
+// The forms fit_drift knows, in the order above: "linear", "sinh", "power", "cubic",
+// "exponential", "exponential_axis".
+const std::vector<std::string>& drift_forms();
+// The same as one line of text: "linear, sinh, ..., exponential_axis".
+std::string drift_forms_text();
+
 // Minimises sum_q weight_q (u_q - form(c_q))^2 over the points with finite u and weight > 0.
 // `scale_at(z)` is the length the lateral coordinate is divided by at height z for the
 // power law (R, constant) and the cubic (R_z); points where it is not > 0 are skipped.

@@ -250,6 +250,9 @@ TEST_CASE("drift fits recover the paper's forms from exact profiles") {
   // the paper's own profile has u(0) = -0.1: the form that is 0 at r = 0 cannot match it
   CHECK(fit_drift("exponential_axis", rr, ex).rms > 1e-3);
   for (const auto* f : {&fs, &fp, &fe, &fa}) CHECK_FALSE(f->at_search_bound);
+  // every form the list names is one fit_drift knows, and an unknown one is told the list
+  for (const auto& form : drift_forms()) CHECK_NOTHROW(fit_drift(form, rr, ea, 40));
+  CHECK_THROWS_WITH(fit_drift("janssen", rr, ea), doctest::Contains(drift_forms_text().c_str()));
   // a profile flat but for a jump at its last point wants an ever faster exponential: b
   // stops at the top of its range, and the fit says so
   std::vector<double> c5 = {1, 3, 5, 7, 9}, u5 = {-0.05, -0.05, -0.05, -0.05, -0.3};
