@@ -608,11 +608,8 @@ int run_pipeline(const PipelineOptions& o) {
   const DriftProfile prof = read_drift_profile(analysis, axisym);
   const double R = lateral_extent(e);
   std::vector<DriftFit> fits;
-  std::vector<std::string> forms =
-      axisym ? std::vector<std::string>{"power", "exponential", "exponential_axis", "linear"}
-             : std::vector<std::string>{"linear", "sinh", "power"};
-  if (e.geometry == "pile") forms.push_back("cubic");
-  std::vector<std::string> all_forms = forms;
+  std::vector<std::string> all_forms = ensemble::reducers::profile_forms(axisym);
+  if (e.geometry == "pile") all_forms.push_back("cubic");
   if (std::find(all_forms.begin(), all_forms.end(), form) == all_forms.end()) all_forms.push_back(form);
   DriftFit chosen;
   bool have_fit = false;

@@ -381,14 +381,9 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     drift.write("steps", r.drift.steps, nc);
     drift.write("u_profile_coordinate", r.u_profile.coordinate);
     drift.write("u_profile", r.u_profile.value);
-    // least-squares fits of the paper's forms (eqs. 2.7-2.9) to u_profile
+    // least-squares fits of the forms of profile_forms (eqs. 2.7-2.9) to u_profile
     {
       auto fits = drift.create_group("fits");
-      std::vector<std::string> forms;
-      if (g.axisymmetric)
-        forms = {"power", "exponential", "exponential_axis"};
-      else
-        forms = {"linear", "sinh"};
       const double R = std::max(1.0, g.c0 + g.nc * g.dc);
       if (r.pile) {  // eq. 2.7b on every bin with walks in the depth window, s = c / R_z
         const DriftPoints pts = pile_drift_points(r, opt);
@@ -415,7 +410,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
           // too few bins with walks
         }
       }
-      for (const auto& form : forms) {
+      for (const auto& form : profile_forms(g.axisymmetric)) {
         try {
           const DriftFit fit = fit_drift(form, r.u_profile.coordinate, r.u_profile.value, R);
           auto fg = fits.create_group(form);

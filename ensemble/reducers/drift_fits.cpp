@@ -93,6 +93,13 @@ const std::vector<std::string>& drift_forms() {
   return forms;
 }
 
+const std::vector<std::string>& profile_forms(bool axisymmetric) {
+  static const std::vector<std::string> axisym = {"power", "exponential", "exponential_axis",
+                                                  "linear"};
+  static const std::vector<std::string> cartesian = {"linear", "sinh", "power"};
+  return axisymmetric ? axisym : cartesian;
+}
+
 std::string drift_forms_text() {
   std::string s;
   for (const auto& f : drift_forms()) s += (s.empty() ? "" : ", ") + f;

@@ -37,6 +37,10 @@ struct DriftPoints {
 const std::vector<std::string>& drift_forms();
 // The same as one line of text: "linear, sinh, ..., exponential_axis".
 std::string drift_forms_text();
+// The forms fitted to a depth-averaged profile u(c), by `forceline analyse` and the
+// pipeline alike: axisymmetric power, exponential, exponential_axis, linear; Cartesian
+// linear, sinh, power (the cubic of piles needs each bin's height, not the profile).
+const std::vector<std::string>& profile_forms(bool axisymmetric);
 
 // Minimises sum_q weight_q (u_q - form(c_q))^2 over the points with finite u and weight > 0.
 // `scale_at(z)` is the length the lateral coordinate is divided by at height z for the

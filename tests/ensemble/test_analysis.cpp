@@ -7,6 +7,7 @@
 
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/reducers/analysis.hpp"
+#include "ensemble/reducers/drift_fits.hpp"
 #include "ensemble_support.hpp"
 
 using namespace forceline;
@@ -261,6 +262,22 @@ TEST_CASE("release times: later grains lie higher, and analyse writes flow, surf
   CHECK(!flow.group("0003").has("displacement"));  // the last one has no next snapshot
   CHECK(file.root().group("surface").read<double>("height").size() > 0);
   CHECK(file.root().group("drift/fits/cubic").read<double>("params").size() == 3);
+  // every form the pipeline fits to the profile (one list for both) is in the file, where
+  // the profile has the points the form needs (power: 3 at c > 0)
+  {
+    const auto drift = file.root().group("drift");
+    const auto c = drift.read<double>("u_profile_coordinate");
+    const auto u = drift.read<double>("u_profile");
+    for (const auto& form : profile_forms(file.root().integer_attribute("axisymmetric") != 0)) {
+      bool fits = true;
+      try {
+        fit_drift(form, c, u, 10.0);
+      } catch (const std::runtime_error&) {
+        fits = false;
+      }
+      CHECK_MESSAGE(drift.group("fits").has(form) == fits, form);
+    }
+  }
   // the silo ensemble has no snapshots: no /flow
   const std::string out2 = test::scratch("analysis_noflow_out") + "/analysis.h5";
   write_analysis(out2, analyse_states(tiny_ensemble().e, tiny_ensemble().states, opt), opt);
