@@ -520,6 +520,7 @@ int run_pipeline(const PipelineOptions& o) {
   eo.threads = o.threads;
   eo.stop = o.stop;
   eo.max_time = o.max_time;
+  eo.stop_energy = o.stop_energy;
   eo.resume = !o.run;  // --no-run: DIR must already hold the ensemble
   int not_finished = 0;  // --no-run: realisations without a state yet, left out
   const auto report_failures = [](const ensemble::EnsembleReport& rep) {

@@ -33,6 +33,7 @@ struct PipelineOptions {
   bool figures = true;      // run the plotting script
   bool run = true;          // false (--no-run): analyse the finished realisations, run none
   std::optional<double> max_time;  // `forceline run --max-time` for the run stage
+  std::optional<std::string> stop_energy;  // `forceline run --stop-energy` for the run stage
   std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
   const std::atomic<bool>* stop = nullptr;
 };

@@ -34,6 +34,8 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
   --allow-not-static  analyse the not static states too (time limit, stalled deposition)
   --max-time T        the run's time limit instead of the experiment's; realisations
                       that ended not static at an earlier one go on (forceline run --help)
+  --stop-energy E     total | translational: the run's static test instead of the
+                      experiment's stop.energy (forceline run --help)
   --no-figures        skip the plotting script (python3 with matplotlib and h5py)
   --no-run            run no realisation: analyse those DIR holds finished (while the
                       others still run, e.g. as shards); DIR/summary.json is rewritten
@@ -71,6 +73,8 @@ int verb_pipeline(const Args& args) {
       o.analysis.allow_not_static = true;
     } else if (c.is("--max-time")) {
       o.max_time = c.number();  // checked by the runner
+    } else if (c.is("--stop-energy")) {
+      o.stop_energy = c.value();  // checked by the runner
     } else if (c.is("--no-figures")) {
       o.figures = false;
     } else if (c.is("--no-run")) {

@@ -32,6 +32,13 @@ bitwise from their checkpoints. Layout and schema: docs/FORMATS.md.
   --max-time T                 the time limit instead of the experiment's stop.max_time,
                                for this run; realisations that ended not static at an
                                earlier limit go on from there, as if it had never been
+  --stop-energy total|translational
+                               the energy the static test reads instead of the
+                               experiment's stop.energy, for this run: new realisations
+                               use it from the start; ones stopped at an earlier limit
+                               that --max-time raises use it from there on (a grain
+                               spinning about its contact normals holds the total
+                               criterion open for ever: docs/DEPOSITION.md)
   --shard K/N                  run only realisations k with k mod N = K-1 (1 <= K <= N);
                                shards may share DIR; `forceline merge` joins them
   --restart-corrupt            a realisation whose checkpoint is unreadable starts again
@@ -76,6 +83,8 @@ int verb_run(const Args& args) {
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
     } else if (c.is("--max-time")) {
       o.max_time = c.number();  // checked by the runner
+    } else if (c.is("--stop-energy")) {
+      o.stop_energy = c.value();  // checked by the runner
     } else if (c.is("--shard")) {
       const std::string v = c.value();
       const auto slash = v.find('/');

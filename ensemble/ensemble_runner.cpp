@@ -301,6 +301,16 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
                         std::to_string(e.model.threads) +
                         " would not continue bitwise (pass --threads-per-realisation " +
                         std::to_string(c.provenance.threads) + ")");
+      // continued under the other static criterion only from a time limit (--stop-energy)
+      const std::string refusal = static_energy_change_refusal(e, c.progress, c.dynamic.time);
+      if (!refusal.empty()) {
+        out.status = Status::failed;
+        out.message = "cannot continue under --stop-energy " +
+                      std::string(static_energy_name(e.static_translational_only)) + ": " +
+                      refusal + "; the checkpoint is left as it is";
+        cx.display.event(k, "FAILED: " + out.message, true);
+        return out;
+      }
       // a damaged protocol state must not index past the experiment's stages
       if (c.progress.stage < 0 || c.progress.stage > static_cast<int>(e.lifts.size()) ||
           (c.progress.lifting && c.progress.stage < 1))
@@ -434,6 +444,8 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   q.rattler_fraction = m.coordination.rattler_fraction;
   q.contacts = static_cast<std::int64_t>(m.coordination.contacts);
   q.phase_timers = sim.timers().table();
+  q.static_energy = runner->progress().static_energy;
+  q.static_energy_since = runner->progress().static_energy_since;
   write_state(state_path, s);
   write_xdmf((dir / "state.xdmf").string(), state_path, s);
   std::error_code ec;
@@ -665,6 +677,9 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
     throw std::invalid_argument("--realisations must be >= 1");
   if (o.max_time && !(*o.max_time > 0 && std::isfinite(*o.max_time)))
     throw std::invalid_argument("--max-time must be a positive number of time units");
+  if (o.stop_energy && *o.stop_energy != "total" && *o.stop_energy != "translational")
+    throw std::invalid_argument("--stop-energy must be total or translational, not '" +
+                                *o.stop_energy + "'");
 
   // The folder belongs to one experiment: the first process creates experiment.json,
   // every process compares it with its experiment.
@@ -687,7 +702,9 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
         "so the ensemble must continue with --threads-per-realisation " +
         ensemble_meta["threads_per_realisation"].dump());
   e.model.threads = threads_per;
-  if (o.max_time) e.max_time = *o.max_time;  // e.source keeps the experiment's: the same one
+  // e.source keeps the experiment's: the same one
+  if (o.max_time) e.max_time = *o.max_time;
+  if (o.stop_energy) e.static_translational_only = *o.stop_energy == "translational";
   std::int64_t n = o.realisations;
   if (n < 0) n = ensemble_meta.value("realisations", std::int64_t{1});
   if (ensemble_meta.contains("realisations"))

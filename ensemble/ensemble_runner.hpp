@@ -36,6 +36,13 @@ struct EnsembleOptions {
   // realisation that ended not static at an earlier limit continues from the checkpoint it
   // kept there, bitwise as if it had never had that limit
   std::optional<double> max_time;
+  // the energy the static test reads instead of the experiment's stop.energy, for this run
+  // only ("total" or "translational"); realisations not yet started use it from the
+  // start, ones that ended not static at a time limit that max_time raises from there on
+  // (the state records which, and since when: RunRecord). A realisation paused mid-run
+  // under the other criterion is refused, as its state would depend on where its
+  // checkpoint happened to be written. Finished states are left as they are.
+  std::optional<std::string> stop_energy;
   // Progress: one line per running realisation, redrawn (terminal) or log lines.
   std::FILE* progress = stderr;
   int progress_mode = -1;                   // -1: isatty(progress); 0: log lines; 1: terminal

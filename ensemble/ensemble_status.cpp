@@ -81,7 +81,11 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
     r.wall_seconds = c.wall_seconds;
     // the energy per mobile grain that the static test reads
     r.grains = static_cast<std::int64_t>(core::mobile_count(c.particles));
-    const double e = core::mobile_kinetic_energy(c.particles, s.translational_only);
+    // (the checkpoint's own criterion where a run changed it: --stop-energy)
+    const bool translational = c.progress.static_energy.empty()
+                                   ? s.translational_only
+                                   : c.progress.static_energy == "translational";
+    const double e = core::mobile_kinetic_energy(c.particles, translational);
     r.ke_per_grain = r.grains > 0 ? e / static_cast<double>(r.grains) : 0.0;
     const auto top = core::most_energetic(c.particles);
     if (top.share > 0) {

@@ -254,6 +254,43 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
   return e;
 }
 
+const char* static_energy_name(bool translational_only) {
+  return translational_only ? "translational" : "total";
+}
+
+bool file_static_translational_only(const Experiment& e) {
+  const auto stop = e.source.find("stop");
+  return stop != e.source.end() && stop->is_object() &&
+         stop->value("energy", std::string("total")) == "translational";
+}
+
+namespace {
+// The criterion a checkpoint's static window was measured with ("" before it was
+// recorded: the experiment file's, there being no --stop-energy then).
+std::string measured_energy(const Experiment& e, const RunProgress& g) {
+  return g.static_energy.empty() ? static_energy_name(file_static_translational_only(e))
+                                 : g.static_energy;
+}
+// Stopped by a time limit that this run raises: it goes on (RealisationRunner).
+bool revived_by_time_limit(const Experiment& e, const RunProgress& g, double time) {
+  return g.finished && g.time_limited && time < e.max_time;
+}
+}  // namespace
+
+std::string static_energy_change_refusal(const Experiment& e, const RunProgress& g, double time) {
+  const std::string was = measured_energy(e, g);
+  const std::string now = static_energy_name(e.static_translational_only);
+  if (was == now || revived_by_time_limit(e, g, time)) return "";
+  std::ostringstream m;
+  m << "its checkpoint (t = " << time << ") was written under the " << was
+    << " kinetic energy criterion, and a realisation changes criterion only where a time limit "
+       "stopped it (otherwise its state would depend on when the checkpoint happened to be "
+       "written): run it on under the "
+    << was << " one to a time limit first (--max-time T without --stop-energy), then continue "
+    << "it with a later --max-time and --stop-energy " << now;
+  return m.str();
+}
+
 std::uint64_t realisation_seed(std::uint64_t s, std::int64_t k) {
   // splitmix64 applied to seed * 2^32 + k: independent streams for every realisation
   std::uint64_t z = s * 0x100000000ull + static_cast<std::uint64_t>(k) + 0x9E3779B97F4A7C15ull;
@@ -326,6 +363,7 @@ RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index)
   for (auto v : sim_.particles().id) id = std::max(id, v + 1);
   dep_.set_next_id(id);
   check_steps_ = std::max<std::int64_t>(1, std::llround(e.check_interval / e.model.dt));
+  progress_.static_energy = static_energy_name(e.static_translational_only);
 }
 
 RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index, core::Simulation sim,
@@ -341,10 +379,22 @@ RealisationRunner::RealisationRunner(const Experiment& e, std::int64_t index, co
   // stopped by an earlier time limit and resumed under a later one (`forceline run
   // --max-time`): the run goes on from the check point it stopped at, as one that never
   // had the earlier limit would have
-  if (progress_.finished && progress_.time_limited && sim_.time() < e.max_time) {
+  const std::string refusal = static_energy_change_refusal(e, progress_, sim_.time());
+  if (!refusal.empty())
+    throw std::invalid_argument("realisation " + std::to_string(index) + ": " + refusal);
+  const bool revived = revived_by_time_limit(e, progress_, sim_.time());
+  if (revived) {
     progress_.finished = false;
     progress_.time_limited = false;
     progress_.message.clear();
+  }
+  // ... and under the other static criterion (`--stop-energy`), from that check point on:
+  // the window the earlier one measured says nothing of the new one
+  const std::string was = measured_energy(e, progress_);
+  progress_.static_energy = static_energy_name(e.static_translational_only);
+  if (was != progress_.static_energy) {
+    progress_.static_energy_since = sim_.time();
+    progress_.below_since = -1;
   }
 }
 
@@ -433,6 +483,9 @@ bool RealisationRunner::check() {
         m << "static: " << (e_.static_translational_only ? "translational " : "")
           << "kinetic energy per mobile particle below " << e_.static_threshold << " m_p g d_p for "
           << e_.static_window << " time units (t = " << t << ")";
+        if (g.static_energy_since > 0)
+          m << ", measured from t = " << g.static_energy_since
+            << ", where a time limit had stopped the run under the other criterion";
         m << fallen_note(g);
         g.message = m.str();
         return true;

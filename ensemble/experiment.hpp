@@ -68,6 +68,12 @@ struct Experiment {
 Experiment read_experiment(const std::string& path);
 Experiment read_experiment(const nlohmann::json& j, const std::string& path);
 
+// "translational" or "total": the energy a static test reads.
+const char* static_energy_name(bool translational_only);
+// What the experiment file's "stop": {"energy"} says, whatever a run's --stop-energy makes
+// of e.static_translational_only.
+bool file_static_translational_only(const Experiment& e);
+
 // Seed of realisation k: splitmix64 of (experiment seed, k), documented in docs/CONFIG.md
 // so realisation k can be rerun alone.
 std::uint64_t realisation_seed(std::uint64_t experiment_seed, std::int64_t k);
@@ -88,8 +94,22 @@ struct RunProgress {
   std::int64_t fallen = 0;       // grains removed below the box (core::remove_fallen_below_box)
   bool finished = false, is_static = false;
   bool time_limited = false;  // finished by max_time: a later limit continues it
+  // the energy the static window (below_since) is measured with, "total" or
+  // "translational" (static_energy_name), and the time from which it applies: 0 from the
+  // start, > 0 where a realisation stopped by a time limit was continued under the other
+  // criterion (`forceline run --stop-energy`); "" in checkpoints written before it was
+  // recorded, which all measured the experiment file's
+  std::string static_energy;
+  double static_energy_since = 0;
   std::string message;
 };
+
+// Why a realisation with `progress`, resumed at `time`, cannot go on under e's static
+// criterion: its checkpoint was measured under the other one and is not at a time limit
+// being raised (the state would then depend on when the checkpoint happened to be
+// written). "" when it can.
+std::string static_energy_change_refusal(const Experiment& e, const RunProgress& progress,
+                                         double time);
 
 struct RealisationResult {
   bool is_static = false;

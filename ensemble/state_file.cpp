@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 // Tripwires: a field added to one of these structs must be added to the checkpoint writer
 // and reader below (and to docs/FORMATS.md), or a resumed run would silently lose it.
-static_assert(sizeof(RunProgress) == 88, "RunProgress changed: update ensemble/state_file.cpp");
+static_assert(sizeof(RunProgress) == 128, "RunProgress changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Wall) == 112, "core::Wall changed: update ensemble/state_file.cpp");
 static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemble/state_file.cpp");
 // (NeighborRows::live and image are derived from the history and positions on restore)
@@ -376,6 +376,8 @@ void write_state(const std::string& path, const ParticleState& s) {
       r.set_attribute("rattler_fraction", q.rattler_fraction);
       r.set_attribute("contacts", q.contacts);
       r.set_attribute("phase_timers", q.phase_timers);
+      r.set_attribute("static_energy", q.static_energy);
+      r.set_attribute("static_energy_since", q.static_energy_since);
     }
     write_particles(root.create_group("particles"), s.particles, false);
     {
@@ -449,6 +451,11 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
     q.rattler_fraction = r.number_attribute("rattler_fraction");
     q.contacts = r.integer_attribute("contacts");
     q.phase_timers = r.string_attribute("phase_timers");
+    // absent from the states written before a run could change its static criterion
+    if (r.has_attribute("static_energy")) {
+      q.static_energy = r.string_attribute("static_energy");
+      q.static_energy_since = r.number_attribute("static_energy_since");
+    }
   }
   if (!payload) return s;
   s.particles = read_particles(root.group("particles"), false);
@@ -619,6 +626,8 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       g.set_attribute("finished", p.finished);
       g.set_attribute("is_static", p.is_static);
       g.set_attribute("time_limited", p.time_limited);
+      g.set_attribute("static_energy", p.static_energy);
+      g.set_attribute("static_energy_since", p.static_energy_since);
       g.set_attribute("message", p.message);
     }
     close_pausing(f, tmp);
@@ -718,6 +727,15 @@ Checkpoint read_checkpoint(const std::string& path) {
     // absent from the checkpoints written before a time limit could be raised (only
     // running realisations had checkpoints then)
     p.time_limited = g.has_attribute("time_limited") && g.integer_attribute("time_limited") != 0;
+    // absent before a run could change the static criterion: the experiment file's, from
+    // the start (RunProgress)
+    if (g.has_attribute("static_energy")) {
+      p.static_energy = g.string_attribute("static_energy");
+      if (p.static_energy != "total" && p.static_energy != "translational")
+        bad(g.where(""),
+            "static_energy '" + p.static_energy + "' is neither \"total\" nor \"translational\"");
+      p.static_energy_since = g.number_attribute("static_energy_since");
+    }
     p.message = g.string_attribute("message");
   }
   return c;

@@ -44,6 +44,10 @@ struct RunRecord {
   double coordination = 0, coordination_no_rattlers = 0, rattler_fraction = 0;
   std::int64_t contacts = 0;
   std::string phase_timers;  // time per phase of a step (the last process's share), as a table
+  // the energy the static test read ("total" or "translational"; "" in snapshots and in
+  // states written before it was recorded) and the time from which it did (RunProgress)
+  std::string static_energy;
+  double static_energy_since = 0;
 };
 
 // Particles and contact network at one instant: a final static state ("state") or a

@@ -101,6 +101,23 @@ std::set<std::pair<int, std::int64_t>> depositing_checkpoints(const std::string&
   return s;
 }
 
+// Runs `o`, stopped (o.stop, as by SIGTERM) as soon as realisation 0 has a checkpoint.
+ensemble::EnsembleReport run_to_first_checkpoint(ensemble::EnsembleOptions o) {
+  std::atomic<bool> stop{false};
+  const std::string checkpoint = checkpoint_of(o.out, 0);
+  std::thread watcher([&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!stop && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+      if (fs::exists(checkpoint)) stop = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  o.stop = &stop;
+  auto rep = run(o);
+  watcher.join();
+  return rep;
+}
+
 }  // namespace
 
 TEST_CASE("the reference ensemble: every realisation static, a summary, an experiment copy") {
@@ -234,6 +251,118 @@ TEST_CASE("stopped by a time limit, then run on with --max-time: bitwise the run
     auto o = options(exp, base + "/fresh", 2);
     o.max_time = -1;
     CHECK_THROWS_WITH(run(o), doctest::Contains("--max-time must be a positive number"));
+    CHECK_FALSE(fs::exists(base + "/fresh"));
+  }
+}
+
+namespace {
+// Translational kinetic energy per mobile grain of a state, as the static test reads it.
+double translational_energy_per_grain(const ensemble::ParticleState& s) {
+  const auto& p = s.particles;
+  double e = 0;
+  std::size_t mobile = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & core::kFrozen) continue;
+    ++mobile;
+    e += 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+  }
+  return e / static_cast<double>(mobile);
+}
+}  // namespace
+
+TEST_CASE("--stop-energy translational: from the start as the experiment's, from a time limit on") {
+  const std::string base = test::scratch("ens_stop_energy");
+  const double threshold = test::tiny_box()["stop"]["threshold"].get<double>();
+  // from the start: bitwise the experiment that says "energy": "translational"
+  auto translational = test::tiny_box();
+  translational["stop"]["energy"] = "translational";
+  const std::string exp_tr = test::write_json(base + "/tiny_box_tr.json", translational);
+  const std::string exp = test::write_json(base + "/tiny_box.json", test::tiny_box());
+  REQUIRE(run(options(exp_tr, base + "/file", 2)).done == kN);
+  {
+    auto o = options(exp, base + "/override", 2);
+    o.stop_energy = "translational";
+    REQUIRE(run(o).done == kN);
+  }
+  check_same_ensemble(base + "/file", base + "/override");
+  for (int k = 0; k < kN; ++k) {
+    const auto s = ensemble::read_state(state_of(base + "/override", k));
+    CHECK(s.record.static_energy == "translational");
+    CHECK(s.record.static_energy_since == 0);
+    CHECK(contains(s.message, "static: translational kinetic energy"));
+    // the reference (total criterion) records its own
+    CHECK(ensemble::read_state(state_of(reference(), k)).record.static_energy == "total");
+  }
+
+  // from a time limit on: stopped at t = 10 under the total criterion (as in the --max-time
+  // test), then continued under the translational one
+  auto short_run = test::tiny_box();
+  short_run["stop"]["max_time"] = 10;
+  const std::string exp10 = test::write_json(base + "/tiny_box_t10.json", short_run);
+  const double max_time = test::tiny_box()["stop"]["max_time"].get<double>();
+  const double window = test::tiny_box()["stop"]["window"].get<double>();
+  for (const std::string name : {"switched_a", "switched_b"}) {
+    const std::string out = base + "/" + name;
+    REQUIRE(run(options(exp10, out, 2)).not_static == kN);
+    auto o = options(exp10, out, 2);
+    o.max_time = max_time;
+    o.stop_energy = "translational";
+    const auto rep = run(o);
+    CHECK(rep.done == kN);
+    for (int k = 0; k < kN; ++k) {
+      const auto s = ensemble::read_state(state_of(out, k));
+      const auto ref = ensemble::read_state(state_of(reference(), k));
+      INFO("realisation " << k << ": " << s.message);
+      CHECK(s.is_static);
+      CHECK(s.record.static_energy == "translational");
+      CHECK(s.record.static_energy_since == doctest::Approx(10).epsilon(1e-3));
+      CHECK(contains(s.message, "measured from t = 10"));
+      // the window opens at the switch, no earlier ...
+      CHECK(s.time >= s.record.static_energy_since + window - 1e-9);
+      // ... and closes no later than the total criterion's (the total energy bounds the
+      // translational one, and every reference state is static well after t = 11)
+      REQUIRE(ref.time > 10 + window);
+      CHECK(s.time <= ref.time);
+      CHECK(translational_energy_per_grain(s) < threshold);
+    }
+  }
+  // the same commands give the same bits
+  check_same_ensemble(base + "/switched_a", base + "/switched_b");
+  // and, this box's kinetic energy being above the threshold at t = 10 under either
+  // criterion (no window open at the switch), the translational experiment's from the
+  // start, to the bit: the criterion changes where a run stops, never its trajectory
+  check_same_ensemble(base + "/file", base + "/switched_a");
+
+  // paused mid-run under the total criterion: refused by name, the checkpoint kept
+  const std::string paused = base + "/paused";
+  {
+    auto a = options(exp, paused, 1);
+    a.realisations = 1;
+    a.checkpoint_every = 1.0;
+    REQUIRE(run_to_first_checkpoint(a).interrupted == 1);
+  }
+  const auto before = ensemble::read_checkpoint(checkpoint_of(paused, 0));
+  CHECK(before.progress.static_energy == "total");
+  {
+    auto o = options(exp, paused, 1);
+    o.realisations = 1;
+    o.stop_energy = "translational";
+    const auto rep = run(o);
+    REQUIRE(rep.failed == 1);
+    const std::string& m = rep.outcomes[0].message;
+    INFO(m);
+    CHECK(contains(m, "--stop-energy translational"));
+    CHECK(contains(m, "written under the total kinetic energy criterion"));
+    CHECK(contains(m, "--max-time T without --stop-energy"));
+    CHECK_FALSE(contains(m, "--restart-corrupt"));  // not a damaged file
+    CHECK_FALSE(fs::exists(state_of(paused, 0)));
+    CHECK(ensemble::read_checkpoint(checkpoint_of(paused, 0)).dynamic.step == before.dynamic.step);
+  }
+  {
+    // a bad name is refused before anything is written
+    auto o = options(exp, base + "/fresh", 2);
+    o.stop_energy = "rotational";
+    CHECK_THROWS_WITH(run(o), doctest::Contains("--stop-energy must be total or translational"));
     CHECK_FALSE(fs::exists(base + "/fresh"));
   }
 }
@@ -472,22 +601,11 @@ TEST_CASE("two threads per realisation: interrupted and resumed bitwise, another
   // the same, stopped at its first checkpoint (t = 1, still depositing) and resumed
   const std::string out = base + "/resumed";
   {
-    std::atomic<bool> stop{false};
-    std::thread watcher([&] {
-      const auto t0 = std::chrono::steady_clock::now();
-      while (!stop && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
-        if (fs::exists(checkpoint_of(out, 0))) stop = true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-    });
     auto a = options(exp, out, 2);
     a.realisations = 1;
     a.threads_per_realisation = 2;
     a.checkpoint_every = 1.0;  // the first at t = 1, mid-deposition
-    a.stop = &stop;
-    const auto rep = run(a);
-    watcher.join();
-    REQUIRE(rep.interrupted == 1);
+    REQUIRE(run_to_first_checkpoint(a).interrupted == 1);
   }
   const auto c = ensemble::read_checkpoint(checkpoint_of(out, 0));
   CHECK(c.provenance.threads == 2);
