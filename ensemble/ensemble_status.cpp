@@ -43,6 +43,14 @@ double seconds_since_written(const fs::path& p) {
   return std::max(0.0, std::chrono::duration<double>(age).count());
 }
 
+// Keeps a realisation's static criterion where it is not the experiment's.
+void note_static_energy(const EnsembleStatus& s, const std::string& energy, double since,
+                        RealisationStatus& r) {
+  if (energy.empty() || energy == static_energy_name(s.translational_only)) return;
+  r.static_energy = energy;
+  r.static_energy_since = since;
+}
+
 RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int64_t k) {
   RealisationStatus r;
   r.index = k;
@@ -60,6 +68,7 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
       r.inserted = st.record.inserted;
       r.wall_seconds = st.record.wall_seconds;
       r.message = st.message;
+      note_static_energy(s, st.record.static_energy, st.record.static_energy_since, r);
     } catch (const std::exception& e) {
       r.kind = Kind::unreadable;
       r.message = e.what();
@@ -94,6 +103,7 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
       r.top_grain_rotational_share = top.rotational_share;
     }
     r.message = c.progress.message;
+    note_static_energy(s, c.progress.static_energy, c.progress.static_energy_since, r);
   } catch (const std::exception& e) {
     // being replaced as we read it is not possible (checkpoints are renamed into place), so
     // this is a damaged file: `forceline run --restart-corrupt` starts it again
@@ -204,6 +214,10 @@ nlohmann::json to_json(const EnsembleStatus& s) {
                                    {"rotational_share", r.top_grain_rotational_share}};
     if (r.checkpoint_age >= 0) o["checkpoint_age_seconds"] = r.checkpoint_age;
     if (!r.message.empty()) o["message"] = r.message;
+    if (!r.static_energy.empty()) {
+      o["energy"] = r.static_energy;
+      o["energy_since"] = r.static_energy_since;
+    }
     rows.push_back(o);
   }
   j["wall_seconds"] = total_wall_seconds(s);
@@ -249,6 +263,12 @@ std::string format_status(const EnsembleStatus& s) {
       }
     } else if (r.kind == Kind::not_static)
       note = r.message;
+    if (!r.static_energy.empty()) {
+      char h[160];
+      std::snprintf(h, sizeof h, "%s%s kinetic energy test since t = %.2f",
+                    note.empty() ? "" : "; ", r.static_energy.c_str(), r.static_energy_since);
+      note += h;
+    }
     std::snprintf(b, sizeof b, "%6lld  %-11s %10.2f %11lld %7lld %8lld %9s %9s  %s\n",
                   static_cast<long long>(r.index), to_string(r.kind), r.time,
                   static_cast<long long>(r.steps), static_cast<long long>(r.grains),

@@ -28,6 +28,10 @@ struct RealisationStatus {
   double wall_seconds = 0;     // spent on it so far, summed over processes
   double checkpoint_age = -1;  // seconds since the checkpoint was written; -1 none
   std::string message;         // a state's message, or why a checkpoint is unreadable
+  // the energy its static test reads and since when, where a run changed it from the
+  // experiment's (`forceline run --stop-energy`); "" otherwise
+  std::string static_energy;
+  double static_energy_since = 0;
 };
 
 struct EnsembleStatus {

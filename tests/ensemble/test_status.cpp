@@ -166,4 +166,19 @@ TEST_CASE(
   CHECK(s.rows[0].time == ensemble::read_checkpoint(r0 + "/checkpoint.h5").dynamic.time);
   ::close(lock_fd);
   CHECK(ensemble::ensemble_status(out).rows[0].kind == Kind::not_static);
+  CHECK(ensemble::ensemble_status(out).rows[0].static_energy.empty());  // the experiment's
+  // carried on under the translational test from the limit (the first check point at
+  // t >= 5): said in the row, the table and the JSON
+  const double limit = ensemble::read_checkpoint(r0 + "/checkpoint.h5").dynamic.time;
+  char since[64];
+  std::snprintf(since, sizeof since, "translational kinetic energy test since t = %.2f", limit);
+  o.max_time = test::tiny_box()["stop"]["max_time"].get<double>();
+  o.stop_energy = "translational";
+  REQUIRE(ensemble::run_ensemble(o).done == 1);
+  s = ensemble::ensemble_status(out);
+  CHECK(s.rows[0].kind == Kind::static_state);
+  CHECK(s.rows[0].static_energy == "translational");
+  CHECK(s.rows[0].static_energy_since == limit);
+  CHECK(ensemble::format_status(s).find(since) != std::string::npos);
+  CHECK(ensemble::to_json(s)["per_realisation"][0]["energy"] == "translational");
 }
