@@ -497,6 +497,13 @@ int run_pipeline(const PipelineOptions& o) {
                                   ensemble::reducers::drift_forms_text() + ", got '" + form + "'");
     if (form == "cubic" && e.geometry != "pile")
       throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
+    if (o.drift_range && form == "cubic")
+      throw std::invalid_argument(
+          "--drift-range does not apply to --drift-form cubic, which the analysis fits on every "
+          "bin");
+    if (o.drift_range && !((*o.drift_range)[0] >= 0 && (*o.drift_range)[1] > (*o.drift_range)[0]))
+      throw std::invalid_argument("--drift-range LO:HI needs 0 <= LO < HI, got " +
+                                  brief((*o.drift_range)[0]) + ":" + brief((*o.drift_range)[1]));
   }
   std::string scripts = o.scripts_dir;
   if (scripts.empty()) {
@@ -607,6 +614,18 @@ int run_pipeline(const PipelineOptions& o) {
   }
   const bool axisym = axisymmetric(e);
   const DriftProfile prof = read_drift_profile(analysis, axisym);
+  // the bins the fits read (--drift-range; the others stay in drift_fits.json's profile)
+  DriftProfile fitted = prof;
+  if (o.drift_range) {
+    fitted = {};
+    for (std::size_t q = 0; q < prof.c.size(); ++q)
+      if (prof.c[q] >= (*o.drift_range)[0] && prof.c[q] <= (*o.drift_range)[1]) {
+        fitted.c.push_back(prof.c[q]);
+        fitted.u.push_back(prof.u[q]);
+      }
+  }
+  const std::string range_text =
+      o.drift_range ? brief((*o.drift_range)[0]) + " <= x <= " + brief((*o.drift_range)[1]) : "";
   const double R = lateral_extent(e);
   std::vector<DriftFit> fits;
   std::vector<std::string> all_forms = ensemble::reducers::profile_forms(axisym);
@@ -638,7 +657,7 @@ int run_pipeline(const PipelineOptions& o) {
       continue;
     }
     try {
-      fits.push_back(ensemble::reducers::fit_drift(f, prof.c, prof.u, R));
+      fits.push_back(ensemble::reducers::fit_drift(f, fitted.c, fitted.u, R));
       if (f == form) {
         chosen = fits.back();
         have_fit = true;
@@ -649,12 +668,15 @@ int run_pipeline(const PipelineOptions& o) {
   }
   if (!have_fit) {
     const auto with_walks =
-        std::count_if(prof.u.begin(), prof.u.end(), [](double u) { return std::isfinite(u); });
-    throw std::runtime_error("drift fit '" + form + "' failed: the drift profile in " + analysis +
-                             " has " + std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") +
-                             " with walks (bin " + brief(o.analysis.bin) + " d_p over a half-width of " +
-                             brief(R) + " d_p) and a fit needs 3 (cubic 4): rerun with a finer bin (--bin " +
-                             brief(0.5 * o.analysis.bin) + ") or more realisations");
+        std::count_if(fitted.u.begin(), fitted.u.end(), [](double u) { return std::isfinite(u); });
+    throw std::runtime_error(
+        "drift fit '" + form + "' failed: the drift profile in " + analysis + " has " +
+        std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") + " with walks (bin " +
+        brief(o.analysis.bin) + " d_p over a half-width of " + brief(R) + " d_p" +
+        (o.drift_range ? ", within --drift-range " + range_text : "") +
+        ") and a fit needs 3 (cubic 4): rerun with a finer bin (--bin " +
+        brief(0.5 * o.analysis.bin) + ")" + (o.drift_range ? ", a wider --drift-range" : "") +
+        " or more realisations");
   }
   double D = NAN, D_y = NAN;
   {
@@ -681,6 +703,7 @@ int run_pipeline(const PipelineOptions& o) {
     ensemble::write_text_atomically(
         (dir / "drift_fits.json").string(),
         json({{"chosen", form},
+              {"fit_range", o.drift_range ? json(*o.drift_range) : json(nullptr)},
               {"fits", fj},
               {"profile", prof_j},
               {"D_x", D},
@@ -692,8 +715,9 @@ int run_pipeline(const PipelineOptions& o) {
                 .dump(1) +
             "\n");
   }
-  std::printf("pipeline: [fit] u = %s (rms %.3g over %d points); D_x = %.3f\n",
-              drift_expression(chosen).c_str(), chosen.rms, chosen.points, D);
+  std::printf("pipeline: [fit] u = %s (rms %.3g over %d points%s); D_x = %.3f\n",
+              drift_expression(chosen).c_str(), chosen.rms, chosen.points,
+              o.drift_range ? (" with " + range_text).c_str() : "", D);
   // what a fit whose b ran to the end of its range says, where it says it (stdout, summary.md)
   std::string bound_note;
   if (chosen.at_search_bound)
@@ -820,6 +844,7 @@ int run_pipeline(const PipelineOptions& o) {
              {"weight", surf.weight},
              {"drift_form", form},
              {"drift_params", chosen.params},
+             {"drift_fit_range", o.drift_range ? json(*o.drift_range) : json(nullptr)},
              {"drift_rms", chosen.rms},
              {"D_x", D},
              {"D_y", D_y},
@@ -873,7 +898,8 @@ int run_pipeline(const PipelineOptions& o) {
   md << "| rho g for the closure (weight / volume under the mean surface) | " << fixed(surf.rho_g, 4)
      << " |\n";
   md << "| drift fit (" << form << ") | u = " << drift_expression(chosen) << " (rms residual "
-     << sci(chosen.rms) << ", " << chosen.points << " points)"
+     << sci(chosen.rms) << ", " << chosen.points << " points"
+     << (o.drift_range ? " with " + range_text + " (--drift-range)" : "") << ")"
      << (bound_note.empty() ? "" : "; warning: " + bound_note) << " |\n";
   if (e.geometry != "pile")
     md << "| closure wall condition (eq. 2.6) | alpha = " << wall.alpha << ": " << wall.reason

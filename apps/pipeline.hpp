@@ -11,6 +11,7 @@
 //             and compared with the DEM and the random-walk tractions
 //   figures   DIR/figures/*.png (scripts/plot_pipeline.py, Debian's python3-matplotlib)
 //   summary   DIR/summary.md and DIR/pipeline_summary.json
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -34,6 +35,9 @@ struct PipelineOptions {
   bool run = true;          // false (--no-run): analyse the finished realisations, run none
   std::optional<double> max_time;  // `forceline run --max-time` for the run stage
   std::optional<std::string> stop_energy;  // `forceline run --stop-energy` for the run stage
+  // the drift is fitted on the profile's bins with lo <= x <= hi only (distance from the
+  // axis or centre line; --drift-range LO:HI); unset: every bin
+  std::optional<std::array<double, 2>> drift_range;
   std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
   const std::atomic<bool>* stop = nullptr;
 };

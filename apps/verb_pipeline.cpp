@@ -26,6 +26,9 @@ changed since it last ran is skipped (DIR/pipeline.json). docs/PIPELINE.md has t
   --drift-form F      linear | sinh | power | exponential | exponential_axis | cubic
                       (default: funnel pile power, rained pile cubic, bumpy silo sinh,
                       smooth silo linear, cylindrical silo exponential)
+  --drift-range LO:HI fit the drift on the bins with LO <= x <= HI only (x: distance from
+                      the axis or centre line), e.g. to leave out the bin at a flat wall,
+                      where the walks point inwards for want of grains beyond it
   --wall-alpha A      the closure's alpha at silo walls (eq. 2.6; default: -1 frictionless,
                       0 frictional, -1 where the fitted drift points away from the wall)
   --bin B             analysis bin size, d_p (default 2)
@@ -60,6 +63,13 @@ int verb_pipeline(const Args& args) {
       o.threads = static_cast<int>(c.integer(1));
     } else if (c.is("--drift-form")) {
       o.drift_form = c.value();
+    } else if (c.is("--drift-range")) {
+      const std::string v = c.value();
+      const auto colon = v.find(':');
+      if (colon == std::string::npos)
+        throw std::invalid_argument("--drift-range: expected LO:HI, got '" + v + "'");
+      o.drift_range = std::array<double, 2>{parse_number("--drift-range", v.substr(0, colon)),
+                                            parse_number("--drift-range", v.substr(colon + 1))};
     } else if (c.is("--wall-alpha")) {
       o.wall_alpha = c.number();  // finite: parse_number rejects inf and nan
     } else if (c.is("--bin")) {

@@ -120,7 +120,15 @@ def main():
         draw_cubic(axs[0, 1], cubic, axisym)
     c = np.array(fits["profile"]["coordinate"], dtype=float)
     u = np.array(fits["profile"]["u"], dtype=float)
-    ax.plot(c, u, "o", color="0.3", ms=4, label="random walks (depth-averaged)")
+    fit_range = fits.get("fit_range")
+    if fit_range and len(c):
+        # --drift-range: the fits read only these bins; the others drawn hollow
+        inside = (c >= fit_range[0]) & (c <= fit_range[1])
+        ax.plot(c[inside], u[inside], "o", color="0.3", ms=4,
+                label=f"random walks (depth-averaged), fitted on {fit_range[0]:g}..{fit_range[1]:g}")
+        ax.plot(c[~inside], u[~inside], "o", mfc="none", color="0.3", ms=4, label="left out of the fits")
+    else:
+        ax.plot(c, u, "o", color="0.3", ms=4, label="random walks (depth-averaged)")
     # axisymmetric fits drawn from the axis, where a drift must vanish
     lo = 1e-3 if axisym else max(1e-3, np.nanmin(c)) if len(c) else 0
     cc = np.linspace(lo, np.nanmax(c), 200) if len(c) else np.array([])

@@ -244,6 +244,50 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
     CHECK(std::fabs(u(v) - ref) <=
           1e-13 * (std::fabs(a * x) + std::fabs(B) * (std::exp(b * x) + 1)));
   }
+
+  // --drift-range LO:HI: the fits read only the bins with LO <= x <= HI (at --bin 1 the
+  // half-width of 5 holds 5 bins, and 0:3.2 keeps the three inner ones); the linear fit
+  // a x is then sum x u / sum x^2 over those bins
+  args[9] = "1";
+  args.back() = "linear";
+  args.insert(args.end(), {"--drift-range", "0:3.2"});
+  const std::string log6 = dir + "/drift_range.log";
+  REQUIRE(test::wait_exit(test::spawn(args, log6)) == 0);
+  {
+    INFO(test::read_text(log6));
+    const json f = json::parse(test::read_text(out + "/drift_fits.json"));
+    CHECK(f["fit_range"] == json::array({0.0, 3.2}));
+    const auto c = f["profile"]["coordinate"].get<std::vector<double>>();
+    const auto uu = f["profile"]["u"];
+    double sxu = 0, sxx = 0;
+    int inside = 0, outside = 0;
+    for (std::size_t q = 0; q < c.size(); ++q) {
+      if (!uu[q].is_number()) continue;  // no walks there
+      if (c[q] > 3.2) {
+        ++outside;
+        continue;
+      }
+      ++inside, sxu += c[q] * uu[q].get<double>(), sxx += c[q] * c[q];
+    }
+    REQUIRE(outside > 0);  // else the range would leave nothing out
+    CHECK(f["fits"]["linear"]["points"] == inside);
+    // one least-squares solve against the test's sums: round-off of a few terms
+    CHECK(f["fits"]["linear"]["params"][0].get<double>() ==
+          doctest::Approx(sxu / sxx).epsilon(1e-12));
+    CHECK(json::parse(test::read_text(out + "/pipeline_summary.json"))["drift_fit_range"] ==
+          json::array({0.0, 3.2}));
+    CHECK(test::read_text(out + "/summary.md").find("(--drift-range)") != std::string::npos);
+  }
+  // a range that leaves fewer than 3 bins says so; one with LO >= HI is refused at once
+  args.back() = "0:1.2";
+  const std::string log7 = dir + "/drift_range_narrow.log";
+  CHECK(test::wait_exit(test::spawn(args, log7)) != 0);
+  CHECK(test::read_text(log7).find("a wider --drift-range") != std::string::npos);
+  args.back() = "3:1";
+  const std::string log8 = dir + "/drift_range_bad.log";
+  CHECK(test::wait_exit(test::spawn(args, log8)) != 0);
+  CHECK(test::read_text(log8).find("--drift-range LO:HI needs 0 <= LO < HI, got 3:1") !=
+        std::string::npos);
 }
 
 TEST_CASE("pipeline: a bad experiment is rejected before anything is written") {
