@@ -800,6 +800,27 @@ int run_pipeline(const PipelineOptions& o) {
   }
 
   // ---- summary
+  // the static test each analysed state passed: the experiment's, or a run's --stop-energy
+  // (from the start, or from a time limit on), with the realisations that passed it
+  std::map<std::string, std::vector<long long>> static_tests;
+  for (const auto& st : states) {
+    const auto h = ensemble::read_state_header(st);
+    const auto& q = h.record;
+    std::string test =
+        q.static_energy.empty()
+            ? ensemble::static_energy_name(ensemble::file_static_translational_only(e))
+            : q.static_energy;
+    if (q.static_energy_since > 0) test += " from t = " + brief(q.static_energy_since);
+    static_tests[test].push_back(h.provenance.realisation);
+  }
+  const auto static_tests_text = [&] {
+    std::string t;
+    for (const auto& [test, ks] : static_tests) {
+      t += (t.empty() ? "" : "; ") + test + ": realisation" + (ks.size() > 1 ? "s " : " ");
+      for (std::size_t q = 0; q < ks.size(); ++q) t += (q ? ", " : "") + std::to_string(ks[q]);
+    }
+    return t;
+  }();
   json run_summary = json::object();
   if (fs::exists(dir / "summary.json")) run_summary = json::parse(text_of((dir / "summary.json").string()));
   std::vector<double> phi, z, zr, angle, wall_s, particles;
@@ -842,6 +863,7 @@ int run_pipeline(const PipelineOptions& o) {
              {"coordination_no_rattlers", {mean_se(zr).first, mean_se(zr).second}},
              {"rho_g", surf.rho_g},
              {"weight", surf.weight},
+             {"static_tests", static_tests},
              {"drift_form", form},
              {"drift_params", chosen.params},
              {"drift_fit_range", o.drift_range ? json(*o.drift_range) : json(nullptr)},
@@ -886,6 +908,8 @@ int run_pipeline(const PipelineOptions& o) {
          << ")";
     md << " |\n";
   }
+  md << "| static test: kinetic energy per grain below " << brief(e.static_threshold) << " for "
+     << brief(e.static_window) << " time units | " << static_tests_text << " |\n";
   md << "| grains per realisation (mean) | " << fixed(mean_se(particles).first, 0) << " |\n";
   md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(phi), 4) << " |\n";
   md << "| coordination number | " << pm(mean_se(z)) << " |\n";

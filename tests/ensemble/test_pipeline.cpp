@@ -74,6 +74,10 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   const json s = json::parse(test::read_text(out + "/pipeline_summary.json"));
   CHECK(s["realisations_analysed"] == 2);
   CHECK(s["realisations_not_static"] == 0);
+  // the static test both passed: the experiment's (no --stop-energy), named in summary.md
+  CHECK(s["static_tests"] == json({{"total", {0, 1}}}));
+  CHECK(test::read_text(out + "/summary.md").find("| total: realisations 0, 1 |") !=
+        std::string::npos);
   // static states: boundary loads + sum m a_z = weight to round-off (SPEC section 2)
   CHECK(s["dem_weight_balance_worst"].get<double>() < 1e-10);
   // the exact sweep conserves the weight (boundary + stranded) to round-off
