@@ -330,7 +330,7 @@ double static_energy_per_grain(const Experiment& e, const core::Simulation& sim)
 
 // Which grain holds the most kinetic energy, for the message of a run that ended not
 // static: a single grain often holds the criterion open (core::most_energetic).
-std::string most_energetic_grain(const core::Particles& p) {
+std::string most_energetic_grain(const core::Particles& p, bool translational_only) {
   const auto h = core::most_energetic(p);
   if (h.share <= 0) return "";
   const std::size_t k = h.index;
@@ -338,6 +338,11 @@ std::string most_energetic_grain(const core::Particles& p) {
   m.precision(3);
   m << "; " << 100 * h.share << " % of it in grain id " << p.id[k] << " at (" << p.x[k] << ", "
     << p.y[k] << ", " << p.z[k] << "), " << 100 * h.rotational_share << " % of that rotational";
+  // one grain spinning in place: the undamped mode of the law (docs/DEPOSITION.md), which
+  // only the total-energy test waits on
+  if (!translational_only && h.share >= 0.5 && h.rotational_share >= 0.5)
+    m << " (a grain spinning in place, which the contact law never stops: "
+         "`--max-time T --stop-energy translational` goes on under the translational test)";
   return m.str();
 }
 // The end of the message of a run that lost grains below the box (nothing where a base
@@ -501,7 +506,8 @@ bool RealisationRunner::check() {
     std::ostringstream m;
     m << "time limit " << e_.max_time << " reached before the static state ("
       << (e_.static_translational_only ? "translational " : "") << "KE per particle " << last_ke_
-      << ", threshold " << e_.static_threshold << most_energetic_grain(sim_.particles())
+      << ", threshold " << e_.static_threshold
+      << most_energetic_grain(sim_.particles(), e_.static_translational_only)
       << "): stored as NOT static" << fallen_note(g);
     g.message = m.str();
     return true;

@@ -405,6 +405,8 @@ TEST_CASE("a grain spinning about its contact normal holds the total-energy stop
       CHECK_FALSE(r.is_static);
       CHECK(r.time >= 60.0);
       CHECK(r.message.find("100 % of that rotational") != std::string::npos);
+      // and says how to go on without it
+      CHECK(r.message.find("--stop-energy translational") != std::string::npos);
     } else {
       CHECK(r.is_static);
       CHECK(r.time < 60.0);
