@@ -305,9 +305,9 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
       const std::string refusal = static_energy_change_refusal(e, c.progress, c.dynamic.time);
       if (!refusal.empty()) {
         out.status = Status::failed;
-        out.message = "cannot continue under --stop-energy " +
-                      std::string(static_energy_name(e.static_translational_only)) + ": " +
-                      refusal + "; the checkpoint is left as it is";
+        out.message = "cannot continue under the " +
+                      std::string(static_energy_name(e.static_translational_only)) +
+                      " kinetic energy test: " + refusal + "; the checkpoint is left as it is";
         cx.display.event(k, "FAILED: " + out.message, true);
         return out;
       }

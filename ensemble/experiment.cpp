@@ -281,13 +281,22 @@ std::string static_energy_change_refusal(const Experiment& e, const RunProgress&
   const std::string was = measured_energy(e, g);
   const std::string now = static_energy_name(e.static_translational_only);
   if (was == now || revived_by_time_limit(e, g, time)) return "";
+  // the options that keep the criterion it was measured with: none where that is the
+  // experiment's own
+  const bool was_file = was == static_energy_name(file_static_translational_only(e));
+  const std::string keep =
+      was_file ? "--max-time T without --stop-energy" : "--max-time T --stop-energy " + was;
+  const std::string change =
+      "a later --max-time" +
+      std::string(now == static_energy_name(file_static_translational_only(e))
+                      ? " without --stop-energy"
+                      : " and --stop-energy " + now);
   std::ostringstream m;
   m << "its checkpoint (t = " << time << ") was written under the " << was
     << " kinetic energy criterion, and a realisation changes criterion only where a time limit "
        "stopped it (otherwise its state would depend on when the checkpoint happened to be "
        "written): run it on under the "
-    << was << " one to a time limit first (--max-time T without --stop-energy), then continue "
-    << "it with a later --max-time and --stop-energy " << now;
+    << was << " one to a time limit first (" << keep << "), then continue it with " << change;
   return m.str();
 }
 

@@ -351,12 +351,33 @@ TEST_CASE("--stop-energy translational: from the start as the experiment's, from
     REQUIRE(rep.failed == 1);
     const std::string& m = rep.outcomes[0].message;
     INFO(m);
-    CHECK(contains(m, "--stop-energy translational"));
+    CHECK(contains(m, "cannot continue under the translational kinetic energy test"));
     CHECK(contains(m, "written under the total kinetic energy criterion"));
-    CHECK(contains(m, "--max-time T without --stop-energy"));
+    CHECK(contains(m, "(--max-time T without --stop-energy)"));
+    CHECK(contains(m, "a later --max-time and --stop-energy translational"));
     CHECK_FALSE(contains(m, "--restart-corrupt"));  // not a damaged file
     CHECK_FALSE(fs::exists(state_of(paused, 0)));
     CHECK(ensemble::read_checkpoint(checkpoint_of(paused, 0)).dynamic.step == before.dynamic.step);
+  }
+  {
+    // the other way round: paused under --stop-energy translational, run on without it
+    const std::string paused_tr = base + "/paused_translational";
+    auto a = options(exp, paused_tr, 1);
+    a.realisations = 1;
+    a.checkpoint_every = 1.0;
+    a.stop_energy = "translational";
+    REQUIRE(run_to_first_checkpoint(a).interrupted == 1);
+    CHECK(ensemble::read_checkpoint(checkpoint_of(paused_tr, 0)).progress.static_energy ==
+          "translational");
+    auto o = options(exp, paused_tr, 1);
+    o.realisations = 1;
+    const auto rep = run(o);
+    REQUIRE(rep.failed == 1);
+    const std::string& m = rep.outcomes[0].message;
+    INFO(m);
+    CHECK(contains(m, "cannot continue under the total kinetic energy test"));
+    CHECK(contains(m, "(--max-time T --stop-energy translational)"));
+    CHECK(contains(m, "a later --max-time without --stop-energy"));
   }
   {
     // a bad name is refused before anything is written
