@@ -558,17 +558,27 @@ int run_pipeline(const PipelineOptions& o) {
     if (report_failures(rep)) return 1;
   }
   std::vector<std::string> states;
-  int not_static = 0;
+  int not_static = 0;           // left out
+  int not_static_analysed = 0;  // taken in by --allow-not-static
   for (const auto& entry : fs::directory_iterator(dir)) {
     const auto name = entry.path().filename().string();
     if (!entry.is_directory() || name.rfind("realisation_", 0) != 0) continue;
     const auto st = (entry.path() / "state.h5").string();
     if (!fs::exists(st)) continue;
-    if (ensemble::read_state_header(st).is_static || o.analysis.allow_not_static)
+    const bool is_static = ensemble::read_state_header(st).is_static;
+    if (is_static || o.analysis.allow_not_static) {
       states.push_back(st);
-    else
+      if (!is_static) ++not_static_analysed;
+    } else {
       ++not_static;
+    }
   }
+  const std::string states_text =
+      std::to_string(states.size() - not_static_analysed) +
+      (states.size() - not_static_analysed == 1 ? " static state" : " static states") +
+      (not_static_analysed
+           ? " and " + std::to_string(not_static_analysed) + " not static (--allow-not-static)"
+           : "");
   std::sort(states.begin(), states.end());
   if (states.empty()) throw std::runtime_error(o.out + ": no static state to analyse");
   Stamps stamps(o.out);
@@ -590,10 +600,10 @@ int run_pipeline(const PipelineOptions& o) {
   const std::string analyse_fp =
       hex(fnv1a(states_fp + options_text(o.analysis) + options_text(total_opt) + ensemble::code_version()));
   if (stamps.matches("analyse", analyse_fp, {analysis, analysis_total})) {
-    std::printf("pipeline: [analyse] up to date (%zu states)\n", states.size());
+    std::printf("pipeline: [analyse] up to date (%s)\n", states_text.c_str());
   } else {
     const auto t0 = std::chrono::steady_clock::now();
-    std::printf("pipeline: [analyse] %zu static states\n", states.size());
+    std::printf("pipeline: [analyse] %s\n", states_text.c_str());
     std::fflush(stdout);
     const auto r = ensemble::reducers::analyse_states(e, states, o.analysis);
     ensemble::reducers::write_analysis(analysis, r, o.analysis);
@@ -811,6 +821,7 @@ int run_pipeline(const PipelineOptions& o) {
             ? ensemble::static_energy_name(ensemble::file_static_translational_only(e))
             : q.static_energy;
     if (q.static_energy_since > 0) test += " from t = " + brief(q.static_energy_since);
+    if (!h.is_static) test = "not static under the " + test + " test (--allow-not-static)";
     static_tests[test].push_back(h.provenance.realisation);
   }
   const auto static_tests_text = [&] {
@@ -900,7 +911,7 @@ int run_pipeline(const PipelineOptions& o) {
     std::vector<std::string> left_out;
     if (not_static) left_out.push_back(std::to_string(not_static) + " not static");
     if (not_finished) left_out.push_back(std::to_string(not_finished) + " not finished");
-    md << "| static realisations analysed | " << states.size();
+    md << "| realisations analysed | " << states_text;
     for (std::size_t k = 0; k < left_out.size(); ++k)
       md << (k == 0 ? " (" : " and ") << left_out[k];
     if (!left_out.empty())

@@ -355,9 +355,32 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   CHECK(coarse_text.find("rerun with a finer bin (--bin 2)") != std::string::npos);
   CHECK(json::parse(test::read_text(out + "/pipeline_summary.json"))["realisations_analysed"] == 1);
 
+  // realisation 1 stopped by a time limit: left out, or with --allow-not-static analysed
+  // and named as not static in the log, summary.md and the JSON's static tests
+  REQUIRE(test::wait_exit(test::spawn({"run", exp, "--out", out, "--realisations", "2", "--shard",
+                                       "2/2", "--threads", "1", "--max-time", "20"},
+                                      dir + "/shard2.log")) == 3);  // 3: not static
+  const std::string allow = dir + "/allow.log";
+  const int allow_rc =
+      test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures",
+                                   "--bin", "1", "--allow-not-static"},
+                                  allow));
+  {
+    const std::string allow_text = test::read_text(allow);
+    INFO(allow_text);
+    CHECK(allow_rc == 0);  // nothing left out (3 is for realisations left out)
+    CHECK(allow_text.find("[analyse] 1 static state and 1 not static (--allow-not-static)") !=
+          std::string::npos);
+    const json a = json::parse(test::read_text(out + "/pipeline_summary.json"));
+    CHECK(a["realisations_analysed"] == 2);
+    CHECK(a["static_tests"] ==
+          json({{"total", {0}}, {"not static under the total test (--allow-not-static)", {1}}}));
+  }
+
   // a state that is not this realisation's (copied in by hand) is reported, not analysed
   fs::create_directories(out + "/realisation_00001");
-  fs::copy_file(out + "/realisation_00000/state.h5", out + "/realisation_00001/state.h5");
+  fs::copy_file(out + "/realisation_00000/state.h5", out + "/realisation_00001/state.h5",
+                fs::copy_options::overwrite_existing);
   const std::string stray = dir + "/stray.log";
   CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"},
                                     stray)) == 1);
