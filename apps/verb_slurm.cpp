@@ -41,6 +41,8 @@ submit.sh again to continue (scancel the old merge job, which then never starts)
   --time HH:MM:SS              time limit of each array task (default 24:00:00)
   --merge-time HH:MM:SS        time limit of the merge job (default 02:00:00)
   --partition P, --account A   passed to sbatch (default: the cluster's)
+  --max-time T                 passed to each shard's forceline run (forceline run --help)
+  --stop-energy E              passed to each shard's forceline run: total | translational
   --job-name NAME              (default: the experiment's name)
   --forceline PATH             the binary the jobs run (default: this one)
   --submit                     run submit.sh now and print the job ids
@@ -90,6 +92,14 @@ int verb_slurm(const Args& args) {
       job.time = c.value();
     } else if (c.is("--merge-time")) {
       job.merge_time = c.value();
+    } else if (c.is("--max-time")) {
+      job.max_time = c.number();
+      if (!(job.max_time > 0))
+        throw std::invalid_argument("--max-time must be a positive number of time units");
+      run.max_time = job.max_time;
+    } else if (c.is("--stop-energy")) {
+      job.stop_energy = c.value();
+      run.stop_energy = job.stop_energy;
     } else if (c.is("--partition")) {
       job.partition = c.value();
     } else if (c.is("--account")) {

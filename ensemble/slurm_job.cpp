@@ -1,5 +1,7 @@
 #include "ensemble/slurm_job.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -38,6 +40,11 @@ void validate(const SlurmJob& job) {
                                 "--cpus-per-task " + std::to_string(job.cpus_per_task));
   if (job.forceline.empty() || job.out.empty())
     throw std::invalid_argument("the forceline binary and the ensemble folder are needed");
+  if (job.max_time < 0 || !std::isfinite(job.max_time))
+    throw std::invalid_argument("--max-time must be a positive number of time units");
+  if (!job.stop_energy.empty() && job.stop_energy != "total" && job.stop_energy != "translational")
+    throw std::invalid_argument("--stop-energy must be total or translational, not '" +
+                                job.stop_energy + "'");
   // #SBATCH lines are split at blanks, and --output expands % patterns
   if (job.out.find_first_of(" \t\n'\"%\\") != std::string::npos)
     throw std::invalid_argument("--out " + job.out +
@@ -59,6 +66,13 @@ SlurmScripts slurm_scripts(const SlurmJob& job) {
     if (!job.partition.empty()) s << "#SBATCH --partition=" << job.partition << "\n";
     if (!job.account.empty()) s << "#SBATCH --account=" << job.account << "\n";
   };
+  std::string run_overrides;  // the run's --max-time and --stop-energy, where given
+  if (job.max_time > 0) {
+    char t[40];
+    std::snprintf(t, sizeof t, " --max-time %.17g", job.max_time);
+    run_overrides += t;
+  }
+  if (!job.stop_energy.empty()) run_overrides += " --stop-energy " + job.stop_energy;
   SlurmScripts out;
   {
     std::ostringstream s;
@@ -74,7 +88,7 @@ SlurmScripts slurm_scripts(const SlurmJob& job) {
       << bin << " run " << shell_quote(job.out + "/experiment.json") << " --out " << dir
       << " --realisations " << job.realisations << " --shard \"${SLURM_ARRAY_TASK_ID}/"
       << job.shards << "\" --threads \"$threads\" --threads-per-realisation "
-      << job.threads_per_realisation << " --log\n"
+      << job.threads_per_realisation << run_overrides << " --log\n"
       << "rc=$?\n"
       << "# 3: the shard finished, some realisations reached stop/max_time (stored as not\n"
       << "# static): its work is done, so the merge may run (analyse refuses such states\n"

@@ -21,6 +21,10 @@ struct SlurmJob {
   std::string time = "24:00:00";        // time limit of each array task
   std::string merge_time = "02:00:00";  // time limit of the merge job
   std::string partition, account;       // "" leaves them to the cluster's defaults
+  // passed to each shard's `forceline run` (docs/FORMATS.md): a time limit instead of the
+  // experiment's (> 0; 0: none) and a static test instead of its stop.energy ("": none)
+  double max_time = 0;
+  std::string stop_energy;
 };
 
 struct SlurmScripts {
@@ -31,7 +35,8 @@ struct SlurmScripts {
 
 // Throws std::invalid_argument for options SLURM would reject or the shell would misread
 // (a time that is not [D-]HH:MM:SS / MM:SS / MM, a partition or account with spaces or
-// quotes, more shards than realisations, more threads per realisation than CPUs per task).
+// quotes, more shards than realisations, more threads per realisation than CPUs per task,
+// a max_time that is not positive, a stop_energy that is not total or translational).
 void validate(const SlurmJob& job);
 
 SlurmScripts slurm_scripts(const SlurmJob& job);

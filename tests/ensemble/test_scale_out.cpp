@@ -372,10 +372,13 @@ TEST_CASE("forceline slurm: a job array of shards and an afterok merge job, run 
   std::string out;
   REQUIRE_MESSAGE(run_cli({"slurm", ref.experiment, "--shards", "2", "--realisations",
                            std::to_string(kN), "--out", dir, "--cpus-per-task", "1", "--time",
-                           "00:10:00", "--partition", "debug", "--account", "proj42"},
+                           "00:10:00", "--partition", "debug", "--account", "proj42",
+                           // the experiment's own limit and test: passed on, the bits unchanged
+                           "--max-time", "60", "--stop-energy", "total"},
                           &out) == 0,
                   out);
   CHECK(contains(out, "4 realisations in 2 shards"));
+  REQUIRE(test::tiny_box()["stop"]["max_time"] == 60);
   // the folder is an ensemble folder before any job runs
   CHECK(nlohmann::json::parse(test::read_text(dir + "/experiment.json")) == test::tiny_box());
   CHECK(nlohmann::json::parse(test::read_text(dir + "/ensemble.json"))["realisations"] == kN);
@@ -383,11 +386,11 @@ TEST_CASE("forceline slurm: a job array of shards and an afterok merge job, run 
   const std::string merge = test::read_text(dir + "/slurm/merge.sbatch");
   const std::string submit = test::read_text(dir + "/slurm/submit.sh");
   INFO(array << merge << submit);
-  for (const char* line :
-       {"#SBATCH --array=1-2\n", "#SBATCH --cpus-per-task=1\n", "#SBATCH --time=00:10:00\n",
-        "#SBATCH --partition=debug\n", "#SBATCH --account=proj42\n",
-        "--shard \"${SLURM_ARRAY_TASK_ID}/2\"", "threads=${SLURM_CPUS_PER_TASK:-1}",
-        "export OMP_NUM_THREADS=$threads", "--realisations 4"})
+  for (const char* line : {"#SBATCH --array=1-2\n", "#SBATCH --cpus-per-task=1\n",
+                           "#SBATCH --time=00:10:00\n", "#SBATCH --partition=debug\n",
+                           "#SBATCH --account=proj42\n", "--shard \"${SLURM_ARRAY_TASK_ID}/2\"",
+                           "threads=${SLURM_CPUS_PER_TASK:-1}", "export OMP_NUM_THREADS=$threads",
+                           "--realisations 4", " --max-time 60 --stop-energy total --log\n"})
     CHECK_MESSAGE(contains(array, line), line);
   CHECK(contains(merge, "merge '" + dir + "'\n"));
   CHECK(contains(merge, "analyse '" + dir + "'\n"));
@@ -422,6 +425,15 @@ TEST_CASE("forceline slurm: a job array of shards and an afterok merge job, run 
             {"slurm", ref.experiment, "--shards", "2", "--out", base + "/e4", "--partition", "a b"},
             &out) == 1);
   CHECK(contains(out, "--partition: 'a b' is not a SLURM name"));
+  CHECK(run_cli({"slurm", ref.experiment, "--shards", "2", "--out", base + "/e5", "--stop-energy",
+                 "spin"},
+                &out) == 1);
+  CHECK(contains(out, "--stop-energy must be total or translational, not 'spin'"));
+  CHECK(
+      run_cli({"slurm", ref.experiment, "--shards", "2", "--out", base + "/e6", "--max-time", "-5"},
+              &out) == 1);
+  CHECK(contains(out, "--max-time must be a positive number"));
+  for (const char* e : {"/e5", "/e6"}) CHECK_FALSE(fs::exists(base + e));
   auto other = test::tiny_box();
   other["seed"] = 6;
   CHECK(run_cli(
