@@ -347,11 +347,13 @@ std::string most_energetic_grain(const core::Particles& p, bool translational_on
   m.precision(3);
   m << "; " << 100 * h.share << " % of it in grain id " << p.id[k] << " at (" << p.x[k] << ", "
     << p.y[k] << ", " << p.z[k] << "), " << 100 * h.rotational_share << " % of that rotational";
-  // one grain spinning in place: the undamped mode of the law (docs/DEPOSITION.md), which
-  // only the total-energy test waits on
+  // one grain spinning or rolling in place: the undamped modes of the law
+  // (docs/DEPOSITION.md); the translational test waits only on the second
   if (!translational_only && h.share >= 0.5 && h.rotational_share >= 0.5)
-    m << " (a grain spinning in place, which the contact law never stops: "
-         "`--max-time T --stop-energy translational` goes on under the translational test)";
+    m << " (a grain spinning or rolling in place, which the contact law never stops: "
+         "`--max-time T --stop-energy translational` goes on under the translational test, "
+         "which ends a spin about the contact line but not a roll in a groove: "
+         "docs/DEPOSITION.md)";
   return m.str();
 }
 // The end of the message of a run that lost grains below the box (nothing where a base
