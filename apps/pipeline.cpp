@@ -558,6 +558,7 @@ int run_pipeline(const PipelineOptions& o) {
     if (report_failures(rep)) return 1;
   }
   std::vector<std::string> states;
+  std::map<std::string, ensemble::ParticleState> headers;  // of the states, for the summary
   int not_static = 0;           // left out
   int not_static_analysed = 0;  // taken in by --allow-not-static
   for (const auto& entry : fs::directory_iterator(dir)) {
@@ -565,9 +566,11 @@ int run_pipeline(const PipelineOptions& o) {
     if (!entry.is_directory() || name.rfind("realisation_", 0) != 0) continue;
     const auto st = (entry.path() / "state.h5").string();
     if (!fs::exists(st)) continue;
-    const bool is_static = ensemble::read_state_header(st).is_static;
+    auto header = ensemble::read_state_header(st);
+    const bool is_static = header.is_static;
     if (is_static || o.analysis.allow_not_static) {
       states.push_back(st);
+      headers.emplace(st, std::move(header));
       if (!is_static) ++not_static_analysed;
     } else {
       ++not_static;
@@ -814,12 +817,11 @@ int run_pipeline(const PipelineOptions& o) {
   // (from the start, or from a time limit on), with the realisations that passed it
   std::map<std::string, std::vector<long long>> static_tests;
   for (const auto& st : states) {
-    const auto h = ensemble::read_state_header(st);
+    const auto& h = headers.at(st);
     const auto& q = h.record;
-    std::string test =
-        q.static_energy.empty()
-            ? ensemble::static_energy_name(ensemble::file_static_translational_only(e))
-            : q.static_energy;
+    std::string test = q.static_energy.empty()
+                           ? ensemble::static_energy_name(e.file_translational_only)
+                           : q.static_energy;
     if (q.static_energy_since > 0) test += " from t = " + brief(q.static_energy_since);
     if (!h.is_static) test = "not static under the " + test + " test (--allow-not-static)";
     static_tests[test].push_back(h.provenance.realisation);

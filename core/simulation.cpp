@@ -696,22 +696,24 @@ double mobile_kinetic_energy(const Particles& p, bool translational_only) {
   return e;
 }
 
-EnergyHolder most_energetic(const Particles& p) {
-  double total = 0, best = -1, best_rot = 0;
+EnergyHolder most_energetic(const Particles& p, bool translational_only) {
+  double total = 0, best = -1, best_tr = 0, best_rot = 0;
   EnergyHolder h;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.flags[i] & kFrozen) continue;
     const auto [tr, rot] = Simulation::kinetic_energy(p, i);
-    total += tr + rot;
-    if (tr + rot > best) {
-      best = tr + rot;
+    const double read = translational_only ? tr : tr + rot;
+    total += read;
+    if (read > best) {
+      best = read;
+      best_tr = tr;
       best_rot = rot;
       h.index = i;
     }
   }
   if (best > 0 && total > 0) {
     h.share = best / total;
-    h.rotational_share = best_rot / best;
+    h.rotational_share = best_rot / (best_tr + best_rot);
   }
   return h;
 }

@@ -77,12 +77,14 @@ std::size_t mobile_count(const Particles& p);
 // nearly all of it, the static test waits on that grain, not on the packing (a grain
 // spinning about the line of two nearly opposite contacts is undamped with gamma_t = 0 and
 // no rolling or twisting resistance; docs/DEPOSITION.md).
+// Ranked by the energy a static test reads: translational plus rotational, or translational
+// only (`"stop": {"energy": "translational"}`).
 struct EnergyHolder {
   std::size_t index = 0;
-  double share = 0;             // of the mobile particles' total kinetic energy (0: none)
-  double rotational_share = 0;  // of its own kinetic energy
+  double share = 0;             // of the mobile particles' energy of that kind (0: none)
+  double rotational_share = 0;  // of its own kinetic energy, translational plus rotational
 };
-EnergyHolder most_energetic(const Particles& p);
+EnergyHolder most_energetic(const Particles& p, bool translational_only = false);
 
 class Simulation {
  public:

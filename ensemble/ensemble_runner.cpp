@@ -677,8 +677,8 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
     throw std::invalid_argument("--realisations must be >= 1");
   if (o.max_time && !(*o.max_time > 0 && std::isfinite(*o.max_time)))
     throw std::invalid_argument("--max-time must be a positive number of time units");
-  if (o.stop_energy && *o.stop_energy != "total" && *o.stop_energy != "translational")
-    throw std::invalid_argument("--stop-energy must be total or translational, not '" +
+  if (o.stop_energy && !is_static_energy_name(*o.stop_energy))
+    throw std::invalid_argument("--stop-energy must be " + static_energy_names_text() + ", not '" +
                                 *o.stop_energy + "'");
 
   // The folder belongs to one experiment: the first process creates experiment.json,
@@ -704,7 +704,7 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   e.model.threads = threads_per;
   // e.source keeps the experiment's: the same one
   if (o.max_time) e.max_time = *o.max_time;
-  if (o.stop_energy) e.static_translational_only = *o.stop_energy == "translational";
+  if (o.stop_energy) e.static_translational_only = *o.stop_energy == static_energy_name(true);
   std::int64_t n = o.realisations;
   if (n < 0) n = ensemble_meta.value("realisations", std::int64_t{1});
   if (ensemble_meta.contains("realisations"))

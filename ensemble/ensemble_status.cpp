@@ -93,10 +93,10 @@ RealisationStatus one(const EnsembleStatus& s, const std::string& dir, std::int6
     // (the checkpoint's own criterion where a run changed it: --stop-energy)
     const bool translational = c.progress.static_energy.empty()
                                    ? s.translational_only
-                                   : c.progress.static_energy == "translational";
+                                   : c.progress.static_energy == static_energy_name(true);
     const double e = core::mobile_kinetic_energy(c.particles, translational);
     r.ke_per_grain = r.grains > 0 ? e / static_cast<double>(r.grains) : 0.0;
-    const auto top = core::most_energetic(c.particles);
+    const auto top = core::most_energetic(c.particles, translational);
     if (top.share > 0) {
       r.top_grain_id = c.particles.id[top.index];
       r.top_grain_share = top.share;
@@ -190,7 +190,7 @@ nlohmann::json to_json(const EnsembleStatus& s) {
   j["static_threshold"] = s.static_threshold;
   j["static_window"] = s.static_window;
   j["max_time"] = s.max_time;
-  j["energy"] = s.translational_only ? "translational" : "total";
+  j["energy"] = static_energy_name(s.translational_only);
   nlohmann::json counts = nlohmann::json::object();
   for (Kind k : {Kind::static_state, Kind::not_static, Kind::running, Kind::paused,
                  Kind::unreadable, Kind::not_started})
@@ -232,8 +232,8 @@ std::string format_status(const EnsembleStatus& s) {
                 "%s: experiment '%s', %lld realisations; static when the %s kinetic energy per "
                 "grain stays below %g for %g time units, max_time %g\n",
                 s.dir.c_str(), s.experiment_name.c_str(), static_cast<long long>(s.realisations),
-                s.translational_only ? "translational" : "total", s.static_threshold,
-                s.static_window, s.max_time);
+                static_energy_name(s.translational_only), s.static_threshold, s.static_window,
+                s.max_time);
   out += b;
   std::snprintf(b, sizeof b, "%6s  %-11s %10s %11s %7s %8s %9s %9s  %s\n", "k", "status", "time",
                 "steps", "grains", "inserted", "KE/grain", "wall", "note");
@@ -255,10 +255,14 @@ std::string format_status(const EnsembleStatus& s) {
       note = "checkpoint written " + seconds_text(r.checkpoint_age) + " ago";
       // one grain holding most of the energy: the static test waits on it, not on the packing
       if (r.top_grain_id >= 0 && r.top_grain_share >= 0.5) {
-        char h[160];
-        std::snprintf(h, sizeof h, "; %.4g %% of the energy in grain id %lld (%.0f %% rotational)",
-                      100 * r.top_grain_share, static_cast<long long>(r.top_grain_id),
-                      100 * r.top_grain_rotational_share);
+        char h[192];
+        std::snprintf(h, sizeof h,
+                      "; %.4g %% of the %s kinetic energy in grain id %lld (%.0f %% of its own "
+                      "rotational)",
+                      100 * r.top_grain_share,
+                      r.static_energy.empty() ? static_energy_name(s.translational_only)
+                                              : r.static_energy.c_str(),
+                      static_cast<long long>(r.top_grain_id), 100 * r.top_grain_rotational_share);
         note += h;
       }
     } else if (r.kind == Kind::not_static)

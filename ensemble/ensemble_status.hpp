@@ -22,7 +22,8 @@ struct RealisationStatus {
   std::int64_t inserted = 0;
   double ke_per_grain = -1;    // checkpoints: the energy the static test reads; -1 unknown
   // checkpoints: the grain holding the most of that energy (id, -1 unknown), its share of
-  // the total and the rotational share of its own (core::most_energetic)
+  // the mobile grains' energy of that kind and the rotational share of its own kinetic
+  // energy (core::most_energetic)
   std::int64_t top_grain_id = -1;
   double top_grain_share = 0, top_grain_rotational_share = 0;
   double wall_seconds = 0;     // spent on it so far, summed over processes

@@ -205,8 +205,9 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.static_threshold = s.positive("threshold", 1e-10);
     e.static_window = s.positive("window", 1.0);
     e.max_time = s.positive("max_time", 1000.0);
-    e.static_translational_only =
-        s.choice("energy", {"total", "translational"}, "total") == "translational";
+    e.static_translational_only = s.choice("energy", static_energy_names(),
+                                           static_energy_name(false)) == static_energy_name(true);
+    e.file_translational_only = e.static_translational_only;
     e.check_interval = s.positive("check_interval", 0.01);
     if (e.check_interval < e.model.dt) s.fail("check_interval", "must be at least one time step");
     s.finish();
@@ -258,18 +259,27 @@ const char* static_energy_name(bool translational_only) {
   return translational_only ? "translational" : "total";
 }
 
-bool file_static_translational_only(const Experiment& e) {
-  const auto stop = e.source.find("stop");
-  return stop != e.source.end() && stop->is_object() &&
-         stop->value("energy", std::string("total")) == "translational";
+const std::vector<std::string>& static_energy_names() {
+  static const std::vector<std::string> names{static_energy_name(false), static_energy_name(true)};
+  return names;
+}
+
+bool is_static_energy_name(const std::string& name) {
+  const auto& n = static_energy_names();
+  return std::find(n.begin(), n.end(), name) != n.end();
+}
+
+std::string static_energy_names_text() {
+  std::string s;
+  for (const auto& n : static_energy_names()) s += (s.empty() ? "" : " or ") + n;
+  return s;
 }
 
 namespace {
 // The criterion a checkpoint's static window was measured with ("" before it was
 // recorded: the experiment file's, there being no --stop-energy then).
 std::string measured_energy(const Experiment& e, const RunProgress& g) {
-  return g.static_energy.empty() ? static_energy_name(file_static_translational_only(e))
-                                 : g.static_energy;
+  return g.static_energy.empty() ? static_energy_name(e.file_translational_only) : g.static_energy;
 }
 // Stopped by a time limit that this run raises: it goes on (RealisationRunner).
 bool revived_by_time_limit(const Experiment& e, const RunProgress& g, double time) {
@@ -283,14 +293,13 @@ std::string static_energy_change_refusal(const Experiment& e, const RunProgress&
   if (was == now || revived_by_time_limit(e, g, time)) return "";
   // the options that keep the criterion it was measured with: none where that is the
   // experiment's own
-  const bool was_file = was == static_energy_name(file_static_translational_only(e));
+  const bool was_file = was == static_energy_name(e.file_translational_only);
   const std::string keep =
       was_file ? "--max-time T without --stop-energy" : "--max-time T --stop-energy " + was;
   const std::string change =
-      "a later --max-time" +
-      std::string(now == static_energy_name(file_static_translational_only(e))
-                      ? " without --stop-energy"
-                      : " and --stop-energy " + now);
+      "a later --max-time" + std::string(now == static_energy_name(e.file_translational_only)
+                                             ? " without --stop-energy"
+                                             : " and --stop-energy " + now);
   std::ostringstream m;
   m << "its checkpoint (t = " << time << ") was written under the " << was
     << " kinetic energy criterion, and a realisation changes criterion only where a time limit "
@@ -340,7 +349,7 @@ double static_energy_per_grain(const Experiment& e, const core::Simulation& sim)
 // Which grain holds the most kinetic energy, for the message of a run that ended not
 // static: a single grain often holds the criterion open (core::most_energetic).
 std::string most_energetic_grain(const core::Particles& p, bool translational_only) {
-  const auto h = core::most_energetic(p);
+  const auto h = core::most_energetic(p, translational_only);
   if (h.share <= 0) return "";
   const std::size_t k = h.index;
   std::ostringstream m;

@@ -55,6 +55,8 @@ struct Experiment {
   // which a grain spinning in place about its contact normals (an undamped mode of the
   // law: docs/DEPOSITION.md) does not hold the state open
   bool static_translational_only = false;
+  // ... as the experiment file says it, whatever a run's --stop-energy makes of the above
+  bool file_translational_only = false;
   double max_time = 1000.0;
   std::vector<LiftStage> lifts;
   // analysis axis / centre (piles and cylindrical silos: the z axis through (cx, cy))
@@ -70,9 +72,11 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path);
 
 // "translational" or "total": the energy a static test reads.
 const char* static_energy_name(bool translational_only);
-// What the experiment file's "stop": {"energy"} says, whatever a run's --stop-energy makes
-// of e.static_translational_only.
-bool file_static_translational_only(const Experiment& e);
+// The static tests' names, "total" first: what "stop": {"energy"}, --stop-energy and a
+// checkpoint's static_energy may say; and them as "total or translational", for messages.
+const std::vector<std::string>& static_energy_names();
+bool is_static_energy_name(const std::string& name);
+std::string static_energy_names_text();
 
 // Seed of realisation k: splitmix64 of (experiment seed, k), documented in docs/CONFIG.md
 // so realisation k can be rerun alone.

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ensemble/experiment.hpp"
+
 namespace forceline::ensemble {
 
 std::string shell_quote(const std::string& text) {
@@ -42,8 +44,8 @@ void validate(const SlurmJob& job) {
     throw std::invalid_argument("the forceline binary and the ensemble folder are needed");
   if (job.max_time < 0 || !std::isfinite(job.max_time))
     throw std::invalid_argument("--max-time must be a positive number of time units");
-  if (!job.stop_energy.empty() && job.stop_energy != "total" && job.stop_energy != "translational")
-    throw std::invalid_argument("--stop-energy must be total or translational, not '" +
+  if (!job.stop_energy.empty() && !is_static_energy_name(job.stop_energy))
+    throw std::invalid_argument("--stop-energy must be " + static_energy_names_text() + ", not '" +
                                 job.stop_energy + "'");
   // #SBATCH lines are split at blanks, and --output expands % patterns
   if (job.out.find_first_of(" \t\n'\"%\\") != std::string::npos)

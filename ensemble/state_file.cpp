@@ -731,9 +731,9 @@ Checkpoint read_checkpoint(const std::string& path) {
     // the start (RunProgress)
     if (g.has_attribute("static_energy")) {
       p.static_energy = g.string_attribute("static_energy");
-      if (p.static_energy != "total" && p.static_energy != "translational")
+      if (!is_static_energy_name(p.static_energy))
         bad(g.where(""),
-            "static_energy '" + p.static_energy + "' is neither \"total\" nor \"translational\"");
+            "static_energy '" + p.static_energy + "' is not " + static_energy_names_text());
       p.static_energy_since = g.number_attribute("static_energy_since");
     }
     p.message = g.string_attribute("message");

@@ -173,3 +173,28 @@ TEST_CASE("a sparse gas (fewer listed pairs than n / 4) gives 1 and 3 threads th
   MESSAGE("max position difference, 1 against 3 threads, after 20000 steps: " << worst);
   CHECK(worst < 1e-9);
 }
+
+TEST_CASE("the most energetic grain is ranked by the energy the static test reads") {
+  // a spinning grain (all of its energy rotational), a slower sliding one and a frozen
+  // base grain moving faster than either (frozen grains are never counted)
+  core::Particles p;
+  const double r = 0.5, m = test::sphere_mass(r);
+  p.add(1, 0, 0, 0, r, m);
+  p.wz[0] = 4.0;  // I w^2 / 2 = 0.2 m r^2 w^2 = 0.8 m
+  p.add(2, 2, 0, 0, r, m);
+  p.vx[1] = 0.6;  // m v^2 / 2 = 0.18 m
+  p.wy[1] = 0.4;  // 0.2 m r^2 w^2 = 0.008 m
+  p.add(3, 4, 0, 0, r, m, 1, core::kFrozen);
+  p.vx[2] = 10.0;
+  // the kinetic energies, written out (core::Simulation::kinetic_energy is what is tested)
+  const double rot1 = 0.2 * m * r * r * 16, tr2 = 0.5 * m * 0.36, rot2 = 0.2 * m * r * r * 0.16;
+  const auto total = core::most_energetic(p);
+  CHECK(total.index == 0);
+  CHECK(total.share == doctest::Approx(rot1 / (rot1 + tr2 + rot2)).epsilon(1e-14));
+  CHECK(total.rotational_share == 1.0);
+  // under the translational test the spinning grain holds none of it
+  const auto translational = core::most_energetic(p, true);
+  CHECK(translational.index == 1);
+  CHECK(translational.share == 1.0);
+  CHECK(translational.rotational_share == doctest::Approx(rot2 / (tr2 + rot2)).epsilon(1e-14));
+}
