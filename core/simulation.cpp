@@ -368,117 +368,131 @@ void Simulation::wall_forces(bool update_history) {
   const std::size_t n = p_.size();
   const ContactParams& cp = cfg_.contact;
   const int T = cfg_.threads;
+  const auto nt = static_cast<std::size_t>(T);
+  const std::size_t nw = cfg_.walls.size();
   const bool guard = cfg_.guard;
-  wall_max_ov_.assign(static_cast<std::size_t>(T), 0.0);
-  wall_max_particle_.assign(static_cast<std::size_t>(2 * T), -1);  // (particle, wall) per thread
+  wall_max_ov_.assign(nt, 0.0);
+  wall_max_particle_.assign(2 * nt, -1);  // (particle, wall) per thread
   // The candidate lists hold while no particle has moved skin / 2 since the last build (the
   // rebuild test) and the wall has not moved; a recording evaluation (a state read from a
   // file, positions perhaps set by hand) takes the full pass.
   const bool candidates =
       cfg_.wall_candidates && !Record && !force_rebuild_ && ref_[0].size() == n;
   if (candidates && !wall_near_valid_) build_wall_candidates();
-  wall_visits_.resize(cfg_.walls.size());
-  for (std::size_t w = 0; w < cfg_.walls.size(); ++w) {
-    const Wall& wall = cfg_.walls[w];
-    WallHistory& h = wall_hist_[w];
-    const double vwall[3] = {
-        wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
-        wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
-        wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
-    auto& partial = wall_partial_;  // member buffer: no allocation in the step loop
-    partial.assign(static_cast<std::size_t>(T), {0, 0, 0});
-    std::vector<std::vector<Contact>> rec(Record ? static_cast<std::size_t>(T) : 0);
-    // raw pointers, hoisted: the loop's stores cannot then make the compiler reload them.
-    // Most particles are nowhere near a given wall: for a plane, one coordinate and the
-    // radius decide that, before anything else is read
-    const double* px = p_.x.data();
-    const double* py = p_.y.data();
-    const double* pz = p_.z.data();
-    const double* rad = p_.radius.data();
-    const std::uint32_t* flags = p_.flags.data();
-    double* s0 = h.s0.data();
-    double* s1 = h.s1.data();
-    double* s2 = h.s2.data();
-    const bool plane = wall.kind == WallKind::plane;
-    const double* q = !plane ? nullptr : wall.axis == 0 ? px : wall.axis == 1 ? py : pz;
-    const double qpos = wall.position;
-    const auto visit = [&](int t, std::size_t i, std::array<double, 3>& acc) {
-      if (flags[i] & kFrozen) return;  // no wall force; its history is never set
-      const double R = rad[i];
-      ContactInput c;
-      if ((plane && std::fabs(q[i] - qpos) > R) ||
-          !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
-        // out of contact: its shear history goes; read first, so that the history's
-        // cache lines stay clean where nothing touches
-        if (history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
-        return;
+  // per wall, the particles its pass visits: its candidates, or all (nullptr)
+  wall_visits_.resize(nw);
+  wall_pass_index_.assign(nw, nullptr);  // member buffers: no allocation in the step loop
+  for (std::size_t w = 0; w < nw; ++w) {
+    const bool near =
+        candidates && w < wall_near_.size() && same_surface(cfg_.walls[w], wall_near_[w].surface);
+    if (near) wall_pass_index_[w] = &wall_near_[w].index;
+    wall_visits_[w] = near ? wall_near_[w].index.size() : n;
+  }
+  // the force sums of wall w in thread t at w * T + t, and the contacts of a recording pass
+  auto& partial = wall_partial_;
+  partial.assign(nw * nt, {0, 0, 0});
+  std::vector<std::vector<Contact>> rec(Record ? nw * nt : 0);
+  // raw pointers, hoisted: the loop's stores cannot then make the compiler reload them.
+  const double* px = p_.x.data();
+  const double* py = p_.y.data();
+  const double* pz = p_.z.data();
+  const double* rad = p_.radius.data();
+  const std::uint32_t* flags = p_.flags.data();
+  // One pass over each thread's chunk: gravity, then the walls in order, then the 2-D
+  // constraint, so that one parallel region serves them all (three and more regions cost
+  // more than the work on a small bed at two threads). Each particle gets its additions in
+  // the order of separate passes, and each wall's sums are added thread by thread as they
+  // were: the same bits.
+  parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
+    const auto ts = static_cast<std::size_t>(t);
+    body_forces(b, e);
+    for (std::size_t w = 0; w < nw; ++w) {
+      const Wall& wall = cfg_.walls[w];
+      WallHistory& h = wall_hist_[w];
+      const double vwall[3] = {
+          wall.kind == WallKind::plane && wall.axis == 0 ? wall.velocity : 0.0,
+          wall.kind == WallKind::plane && wall.axis == 1 ? wall.velocity : 0.0,
+          wall.kind == WallKind::cylinder || wall.axis == 2 ? wall.velocity : 0.0};
+      double* s0 = h.s0.data();
+      double* s1 = h.s1.data();
+      double* s2 = h.s2.data();
+      // Most particles are nowhere near a given wall: for a plane, one coordinate and the
+      // radius decide that, before anything else is read
+      const bool plane = wall.kind == WallKind::plane;
+      const double* q = !plane ? nullptr : wall.axis == 0 ? px : wall.axis == 1 ? py : pz;
+      const double qpos = wall.position;
+      auto& acc = partial[w * nt + ts];
+      const auto visit = [&](std::size_t i) {
+        if (flags[i] & kFrozen) return;  // no wall force; its history is never set
+        const double R = rad[i];
+        ContactInput c;
+        if ((plane && std::fabs(q[i] - qpos) > R) ||
+            !wall_separation(wall, px[i], py[i], pz[i], R, c.delx, c.dely, c.delz)) {
+          // out of contact: its shear history goes; read first, so that the history's
+          // cache lines stay clean where nothing touches
+          if (history_set(s0, s1, s2, i)) s0[i] = s1[i] = s2[i] = 0.0;
+          return;
+        }
+        c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
+        c.radsum = R;
+        c.hertz_a = R;
+        c.hertz_b = 1.0;
+        c.hertz_den = 1.0;
+        c.vr1 = p_.vx[i] - vwall[0];
+        c.vr2 = p_.vy[i] - vwall[1];
+        c.vr3 = p_.vz[i] - vwall[2];
+        c.ws1 = R * p_.wx[i];
+        c.ws2 = R * p_.wy[i];
+        c.ws3 = R * p_.wz[i];
+        c.meff = p_.mass[i];
+        c.mu = wall.mu;
+        double sh[3] = {s0[i], s1[i], s2[i]};
+        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
+        s0[i] = sh[0];
+        s1[i] = sh[1];
+        s2[i] = sh[2];
+        p_.fx[i] += o.fx;
+        p_.fy[i] += o.fy;
+        p_.fz[i] += o.fz;
+        p_.tx[i] -= R * o.tor1;
+        p_.ty[i] -= R * o.tor2;
+        p_.tz[i] -= R * o.tor3;
+        acc[0] += o.fx;
+        acc[1] += o.fy;
+        acc[2] += o.fz;
+        if (guard && R - o.r > wall_max_ov_[ts]) {
+          wall_max_ov_[ts] = R - o.r;
+          wall_max_particle_[2 * ts] = static_cast<std::int32_t>(i);
+          wall_max_particle_[2 * ts + 1] = static_cast<std::int32_t>(w);
+        }
+        if constexpr (Record) {
+          rec[w * nt + ts].push_back(
+              make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
+        }
+      };
+      if (const std::vector<std::int32_t>* idx = wall_pass_index_[w]) {
+        // the candidates among the particles of this chunk, in the order of the full pass:
+        // the same sums, bit for bit
+        auto k = std::lower_bound(idx->begin(), idx->end(), static_cast<std::int32_t>(b));
+        for (; k != idx->end() && static_cast<std::size_t>(*k) < e; ++k)
+          visit(static_cast<std::size_t>(*k));
+      } else {
+        for (std::size_t i = b; i < e; ++i) visit(i);
       }
-      c.rsq = c.delx * c.delx + c.dely * c.dely + c.delz * c.delz;
-      c.radsum = R;
-      c.hertz_a = R;
-      c.hertz_b = 1.0;
-      c.hertz_den = 1.0;
-      c.vr1 = p_.vx[i] - vwall[0];
-      c.vr2 = p_.vy[i] - vwall[1];
-      c.vr3 = p_.vz[i] - vwall[2];
-      c.ws1 = R * p_.wx[i];
-      c.ws2 = R * p_.wy[i];
-      c.ws3 = R * p_.wz[i];
-      c.meff = p_.mass[i];
-      c.mu = wall.mu;
-      double sh[3] = {s0[i], s1[i], s2[i]};
-      const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
-      s0[i] = sh[0];
-      s1[i] = sh[1];
-      s2[i] = sh[2];
-      p_.fx[i] += o.fx;
-      p_.fy[i] += o.fy;
-      p_.fz[i] += o.fz;
-      p_.tx[i] -= R * o.tor1;
-      p_.ty[i] -= R * o.tor2;
-      p_.tz[i] -= R * o.tor3;
-      acc[0] += o.fx;
-      acc[1] += o.fy;
-      acc[2] += o.fz;
-      if (guard && R - o.r > wall_max_ov_[static_cast<std::size_t>(t)]) {
-        wall_max_ov_[static_cast<std::size_t>(t)] = R - o.r;
-        wall_max_particle_[2 * static_cast<std::size_t>(t)] = static_cast<std::int32_t>(i);
-        wall_max_particle_[2 * static_cast<std::size_t>(t) + 1] = static_cast<std::int32_t>(w);
-      }
-      if constexpr (Record) {
-        rec[static_cast<std::size_t>(t)].push_back(
-            make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
-      }
-    };
-    if (candidates && w < wall_near_.size() && same_surface(wall, wall_near_[w].surface)) {
-      // each thread visits the candidates among the particles its chunk of the full pass
-      // would visit, in the same order: the same sums, bit for bit
-      const std::vector<std::int32_t>& idx = wall_near_[w].index;
-      wall_visits_[w] = idx.size();
-      parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
-        auto& acc = partial[static_cast<std::size_t>(t)];
-        auto k = std::lower_bound(idx.begin(), idx.end(), static_cast<std::int32_t>(b));
-        for (; k != idx.end() && static_cast<std::size_t>(*k) < e; ++k)
-          visit(t, static_cast<std::size_t>(*k), acc);
-      });
-    } else {
-      wall_visits_[w] = n;
-      parallel_chunks(T, n, [&](int t, std::size_t b, std::size_t e) {
-        auto& acc = partial[static_cast<std::size_t>(t)];
-        for (std::size_t i = b; i < e; ++i) visit(t, i, acc);
-      });
     }
+    planar_constraint(b, e);
+  });
+  for (std::size_t w = 0; w < nw; ++w) {
     wall_force_[w] = {0, 0, 0};
-    for (int t = 0; t < T; ++t)
-      for (int a = 0; a < 3; ++a)
-        wall_force_[w][static_cast<std::size_t>(a)] +=
-            partial[static_cast<std::size_t>(t)][static_cast<std::size_t>(a)];
+    for (std::size_t t = 0; t < nt; ++t)
+      for (std::size_t a = 0; a < 3; ++a) wall_force_[w][a] += partial[w * nt + t][a];
     if constexpr (Record)
-      for (auto& r : rec) contacts_.insert(contacts_.end(), r.begin(), r.end());
+      for (std::size_t t = 0; t < nt; ++t)
+        contacts_.insert(contacts_.end(), rec[w * nt + t].begin(), rec[w * nt + t].end());
   }
   max_wall_overlap_ = 0.0;
   max_wall_particle_ = max_wall_ = -1;
-  for (std::size_t t = 0; t < static_cast<std::size_t>(T); ++t)
+  for (std::size_t t = 0; t < nt; ++t)
     if (wall_max_ov_[t] > max_wall_overlap_) {
       max_wall_overlap_ = wall_max_ov_[t];
       max_wall_particle_ = wall_max_particle_[2 * t];
@@ -486,8 +500,7 @@ void Simulation::wall_forces(bool update_history) {
     }
 }
 
-void Simulation::body_forces() {
-  const std::size_t n = p_.size();
+void Simulation::body_forces(std::size_t b, std::size_t e) {
   const auto g = cfg_.gravity;
   double* fx = p_.fx.data();
   double* fy = p_.fy.data();
@@ -496,33 +509,28 @@ void Simulation::body_forces() {
   const std::uint32_t* flags = p_.flags.data();
   // selects, not a branch, so that the loop vectorises; a frozen grain keeps its force's
   // bits (adding m g * 0 would turn a -0.0 into +0.0)
-  parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const bool frozen = (flags[i] & kFrozen) != 0;
-      const double m = mass[i];
-      fx[i] = frozen ? fx[i] : fx[i] + m * g[0];
-      fy[i] = frozen ? fy[i] : fy[i] + m * g[1];
-      fz[i] = frozen ? fz[i] : fz[i] + m * g[2];
-    }
-  });
+  for (std::size_t i = b; i < e; ++i) {
+    const bool frozen = (flags[i] & kFrozen) != 0;
+    const double m = mass[i];
+    fx[i] = frozen ? fx[i] : fx[i] + m * g[0];
+    fy[i] = frozen ? fy[i] : fy[i] + m * g[1];
+    fz[i] = frozen ? fz[i] : fz[i] + m * g[2];
+  }
 }
 
 // 2-D mode: no force out of the x-z plane, no spin about x or z (frozen grains too). A
 // branch, not selects: in 3-D the loop then only reads the flags
-void Simulation::planar_constraint() {
-  const std::size_t n = p_.size();
+void Simulation::planar_constraint(std::size_t b, std::size_t e) {
   const std::uint32_t* flags = p_.flags.data();
-  parallel_chunks(cfg_.threads, n, [&](int, std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      if (flags[i] & kPlanar) {
-        p_.fy[i] = 0.0;
-        p_.tx[i] = 0.0;
-        p_.tz[i] = 0.0;
-        p_.vy[i] = 0.0;
-        p_.wx[i] = 0.0;
-        p_.wz[i] = 0.0;
-      }
-  });
+  for (std::size_t i = b; i < e; ++i)
+    if (flags[i] & kPlanar) {
+      p_.fy[i] = 0.0;
+      p_.tx[i] = 0.0;
+      p_.tz[i] = 0.0;
+      p_.vy[i] = 0.0;
+      p_.wx[i] = 0.0;
+      p_.wz[i] = 0.0;
+    }
 }
 
 void Simulation::compute_forces(bool update_history) {
@@ -538,8 +546,7 @@ void Simulation::compute_forces(bool update_history) {
     }
   }
   {
-    ScopedPhase sp(timers_, Phase::walls);
-    body_forces();
+    ScopedPhase sp(timers_, Phase::walls);  // gravity and the 2-D constraint too
     const bool hertz = cfg_.contact.law == ContactLaw::hertz;
     if (record_) {
       hertz ? wall_forces<ContactLaw::hertz, true>(update_history)
@@ -548,7 +555,6 @@ void Simulation::compute_forces(bool update_history) {
       hertz ? wall_forces<ContactLaw::hertz, false>(update_history)
             : wall_forces<ContactLaw::hooke, false>(update_history);
     }
-    planar_constraint();
   }
   record_ = false;
   check_guard();

@@ -163,11 +163,12 @@ class Simulation {
   template <ContactLaw Law, bool Record>
   void pair_forces(bool update_history);
   void pack_particles(std::size_t begin, std::size_t end);
+  // the walls' forces, with gravity and the 2-D constraint in the same pass
   template <ContactLaw Law, bool Record>
   void wall_forces(bool update_history);
   void build_wall_candidates();
-  void body_forces();
-  void planar_constraint();
+  void body_forces(std::size_t begin, std::size_t end);
+  void planar_constraint(std::size_t begin, std::size_t end);
   void initial_integrate();
   void final_integrate();
   void check_guard() const;
@@ -190,7 +191,8 @@ class Simulation {
   std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
   std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
-  std::vector<std::array<double, 3>> wall_partial_;  // per-thread wall force sums
+  std::vector<std::array<double, 3>> wall_partial_;  // per wall and thread, force sums
+  std::vector<const std::vector<std::int32_t>*> wall_pass_index_;  // per wall, candidates
   std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
   std::vector<std::int32_t> wall_max_particle_;      // and its particle
   // Per wall, the mobile particles that can touch it before the next neighbour build (within
