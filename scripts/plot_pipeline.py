@@ -172,7 +172,8 @@ def main():
     ncol = 3 if has_wall else 2
     fig, axs = plt.subplots(1, ncol, figsize=(4.3 * ncol, 4))
     for ax, name, label in [(axs[0], "base_sigma_zz", r"base $\sigma_{zz}$"),
-                            (axs[1], "base_sigma_xz", r"base $\sigma_{rz}$" if axisym else r"base $\sigma_{xz}$")]:
+                            (axs[1], "base_sigma_xz", (r"base $\sigma_{rz}$" if axisym else r"base $\sigma_{xz}$")
+                             + " (> 0 towards the axis)")]:
         p = profile(a, name)
         ax.errorbar(p[0], p[1], yerr=p[2], fmt="s", ms=3, color="0.3", label="DEM")
         if name == "base_sigma_zz":
