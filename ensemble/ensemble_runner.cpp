@@ -257,6 +257,21 @@ void create_text_exclusively(const fs::path& path, const std::string& text) {
   fs::remove(tmp, ec);
 }
 
+// A finished realisation's folder as a kill may have left it: between the state's rename
+// and the removal of the checkpoint it replaces (static states keep none), or before the
+// state's XDMF was written. Both are finished here, under the realisation's lock (skipped
+// if another process holds it: that one is finishing the folder itself).
+void tidy_finished(const fs::path& dir, const std::string& state_path, const ParticleState& s) {
+  const fs::path ckpt = dir / "checkpoint.h5", xdmf = dir / "state.xdmf";
+  const bool stale_checkpoint = s.is_static && fs::exists(ckpt);
+  if (!stale_checkpoint && fs::exists(xdmf)) return;
+  const FileLock lock((dir / ".lock").string(), false);
+  if (!lock.held()) return;
+  std::error_code ec;
+  if (stale_checkpoint) fs::remove(ckpt, ec);
+  if (!fs::exists(xdmf)) write_xdmf(xdmf.string(), state_path, s);
+}
+
 RealisationOutcome run_one(const Context& cx, std::int64_t k) {
   using Status = RealisationOutcome::Status;
   const Experiment& e = cx.e;
@@ -756,6 +771,7 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
         todo.push_back(static_cast<std::int64_t>(q));
         continue;
       }
+      tidy_finished(realisation_dir(o.out, ks[q]), state, s);
       outcomes[q].status = RealisationOutcome::Status::skipped;
       outcomes[q].message = s.message;
     } catch (const std::exception& err) {

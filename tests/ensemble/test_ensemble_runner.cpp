@@ -159,6 +159,35 @@ TEST_CASE("--realisations below an ensemble's count says so and runs (here: skip
   CHECK(contains(log, "not --realisations 2"));
 }
 
+TEST_CASE("a folder left half tidied by a kill after its state was written is finished") {
+  // A SIGKILL between the rename of state.h5 and the removal of the checkpoint it replaces
+  // left both (the random-kill test below hit it about once in 40 runs), and one before the XDMF
+  // was written leaves none. The rerun skips the realisation and finishes its folder.
+  const std::string base = test::scratch("ens_half_tidied_" + std::to_string(getpid()));
+  ScratchOwner owner{base};
+  const std::string out = base + "/out";
+  fs::copy(reference(), out, fs::copy_options::recursive);
+  const std::string exp = out + "/experiment.json";
+  {
+    auto o = options(exp, base + "/paused", 1);
+    o.realisations = 1;
+    o.checkpoint_every = 1.0;
+    REQUIRE(run_to_first_checkpoint(o).interrupted == 1);
+  }
+  fs::copy_file(checkpoint_of(base + "/paused", 0), checkpoint_of(out, 0));
+  const std::string xdmf = ensemble::realisation_dir(out, 1) + "/state.xdmf";
+  fs::remove(xdmf);
+  const auto written = fs::last_write_time(state_of(out, 0));
+  const auto rep = run(options(exp, out, 1));
+  CHECK(rep.skipped == kN);
+  CHECK_FALSE(fs::exists(checkpoint_of(out, 0)));
+  REQUIRE(fs::exists(xdmf));
+  CHECK(test::read_text(xdmf) ==
+        test::read_text(ensemble::realisation_dir(reference(), 1) + "/state.xdmf"));
+  CHECK(fs::last_write_time(state_of(out, 0)) == written);  // the states are not rewritten
+  check_same_ensemble(reference(), out);
+}
+
 TEST_CASE(
     "two at a time with checkpoints every 0.3 time units, and in two shards: bitwise identical") {
   const std::string base = test::scratch("ens_two_at_a_time");
