@@ -4,7 +4,8 @@
 //
 // Cases: (1) settled polydisperse bed, periodic 20 x 20, frictional floor; (2) the same bed
 // tiled 3 x 3 (60 x 60); (3) rain at solid fraction 0.01 onto a bumpy base;
-// (4) a dense 2-D monolayer silo. Thread scaling on case 2, and 1 vs 2 realisations.
+// (4) a dense 2-D monolayer silo. Thread scaling on case 2, and 1 vs 2 realisations (LAMMPS:
+// 1 vs 2 lmp processes side by side).
 //
 // Usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] [--cases 1,2,4]
 //                  [--cache DIR] [--work DIR] [--no-lammps] [--no-scaling] [--guard]
@@ -402,8 +403,9 @@ struct LmpResult {
   std::string error;
 };
 
-LmpResult run_lammps(const std::string& dir, const State& s, std::int64_t steps, int ranks) {
-  LmpResult r;
+// Writes the data and input of a LAMMPS run of `s` into `dir`; returns the shell command
+// that runs it there (log in dir/log.lammps, output in dir/lmp.out).
+std::string prepare_lammps(const std::string& dir, const State& s, std::int64_t steps, int ranks) {
   std::filesystem::create_directories(dir);
   write_lammps_data(dir + "/data.in", s);
   {
@@ -414,9 +416,13 @@ LmpResult run_lammps(const std::string& dir, const State& s, std::int64_t steps,
   const std::string launcher =
       ranks > 1 ? "mpirun --allow-run-as-root --bind-to none -np " + std::to_string(ranks) + " "
                 : "";
-  const std::string cmd = "cd '" + dir + "' && " + launcher +
-                          "lmp -in in.bench -log log.lammps -screen none > lmp.out 2>&1";
-  const int rc = std::system(cmd.c_str());
+  return "cd '" + dir + "' && " + launcher +
+         "lmp -in in.bench -log log.lammps -screen none > lmp.out 2>&1";
+}
+
+// What the run of prepare_lammps(dir, ...) left in dir/log.lammps (rc: its exit status).
+LmpResult read_lammps_log(const std::string& dir, int rc) {
+  LmpResult r;
   std::ifstream log(dir + "/log.lammps");
   std::string line;
   while (std::getline(log, line)) {
@@ -439,6 +445,21 @@ LmpResult run_lammps(const std::string& dir, const State& s, std::int64_t steps,
     r.error = "lmp exit " + std::to_string(rc) + ": " + ss.str().substr(0, 400);
   }
   return r;
+}
+
+LmpResult run_lammps(const std::string& dir, const State& s, std::int64_t steps, int ranks) {
+  const int rc = std::system(prepare_lammps(dir, s, steps, ranks).c_str());
+  return read_lammps_log(dir, rc);
+}
+
+// Two one-rank LAMMPS runs of `s` at once, in dir/a and dir/b (two processes, as two
+// realisations of an ensemble would be run with LAMMPS).
+std::pair<LmpResult, LmpResult> run_lammps_two(const std::string& dir, const State& s,
+                                               std::int64_t steps) {
+  const std::string a = prepare_lammps(dir + "/a", s, steps, 1);
+  const std::string b = prepare_lammps(dir + "/b", s, steps, 1);
+  const int rc = std::system(("(" + a + ") & (" + b + ") & wait").c_str());
+  return {read_lammps_log(dir + "/a", rc), read_lammps_log(dir + "/b", rc)};
 }
 
 // ---------------------------------------------------------------- forceline run
@@ -609,9 +630,13 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
 }
 
 // Throughput of two independent realisations (threads = 1 each, two std::threads) against
-// one, on the same state.
-json bench_realisations(const Options& o, const State& s, std::int64_t steps) {
+// one, on the same state; with `lammps`, the same for two lmp processes against one (their
+// loop times: the slower of the two against the lone one), what the host allows a code
+// that shares nothing between the two.
+json bench_realisations(const Options& o, const State& s, std::int64_t steps, bool lammps) {
   double t1 = std::numeric_limits<double>::infinity(), t2 = t1;
+  double l1 = t1, l2 = t1;
+  const std::string dir = o.work + "/realisations_" + s.name + "_" + std::to_string(s.p.size());
   fc::SimulationConfig cfg = s.cfg;
   cfg.threads = 1;
   for (int r = 0; r < o.repeat; ++r) {
@@ -633,17 +658,40 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps) {
       tb.join();
       t2 = std::min(t2, now_s() - t0);
     }
+    if (lammps) {
+      const LmpResult one = run_lammps(dir + "/one", s, steps, 1);
+      const auto [a, b] = run_lammps_two(dir, s, steps);
+      if (!one.ok || !a.ok || !b.ok) {
+        std::fprintf(stderr, "LAMMPS failed on two realisations of %s: %s\n", s.name.c_str(),
+                     (!one.ok ? one
+                      : !a.ok ? a
+                              : b)
+                         .error.c_str());
+        lammps = false;
+        lammps_failed = true;
+        l1 = l2 = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      l1 = std::min(l1, one.loop_s);
+      l2 = std::min(l2, std::max(a.loop_s, b.loop_s));
+    }
   }
   const double ratio = 2 * t1 / t2;
-  std::printf("2 realisations x 1 thread vs 1 (%s, N %zu, %lld steps): throughput x%.2f\n",
+  std::printf("2 realisations x 1 thread vs 1 (%s, N %zu, %lld steps): throughput x%.2f",
               s.name.c_str(), s.p.size(), static_cast<long long>(steps), ratio);
-  return {{"state", s.name},
-          {"N", s.p.size()},
-          {"steps", steps},
-          {"one_s", t1},
-          {"two_s", t2},
-          {"throughput_ratio", ratio},
-          {"one_ns", ns_per(t1, s.p.size(), steps)}};
+  json j{{"state", s.name},
+         {"N", s.p.size()},
+         {"steps", steps},
+         {"one_s", t1},
+         {"two_s", t2},
+         {"throughput_ratio", ratio},
+         {"one_ns", ns_per(t1, s.p.size(), steps)}};
+  if (lammps) {
+    std::printf("; LAMMPS, two lmp processes vs one: x%.2f", 2 * l1 / l2);
+    j["lammps"] = {{"one_loop_s", l1}, {"two_loop_s", l2}, {"throughput_ratio", 2 * l1 / l2}};
+  }
+  std::printf("\n");
+  return j;
 }
 
 // The blow-up guard's cost (issue 9): case 1 with the overlap guard on and off
@@ -819,7 +867,8 @@ int main(int argc, char** argv) {
     const std::pair<const State*, std::int64_t> sizes[] = {
         {&bed, o.steps ? o.steps : 4000}, {&bed2, o.steps ? o.steps : 1000}, {&big, steps}};
     json sweep = json::array();
-    for (const auto& [state, n_steps] : sizes) sweep.push_back(bench_realisations(o, *state, n_steps));
+    for (const auto& [state, n_steps] : sizes)
+      sweep.push_back(bench_realisations(o, *state, n_steps, lammps));
     sc["realisations"] = sweep.back();
     sc["realisations_by_size"] = sweep;
     out["scaling"] = sc;
