@@ -10,10 +10,13 @@
 // Usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] [--cases 1,2,4]
 //                  [--cache DIR] [--work DIR] [--no-lammps] [--no-scaling] [--guard]
 // --guard: only the cost of the blow-up guard (issue 9), case 1 with it on and off.
+#include <pthread.h>
+#include <sched.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -67,6 +70,44 @@ struct State {
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Round trip of one cache line between CPUs 0 and 1 (two pinned threads take turns writing
+// it), in ns; -1 where there are not two CPUs to pin to. On a VM whose two cores the host
+// places on one L3 or on two (a different CCD), this tells which: the two-thread and the
+// two-realisation checks on case 2 depend on it in opposite ways (docs/PERFORMANCE.md).
+double core_round_trip_ns() {
+  if (std::thread::hardware_concurrency() < 2) return -1;
+  alignas(64) std::atomic<int> turn{0};
+  const auto pin = [](int cpu) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
+  };
+  constexpr int kTrips = 200000;
+  std::atomic<bool> pinned{true};
+  std::thread other([&] {
+    if (!pin(1)) pinned = false;
+    for (int i = 0; i < kTrips; ++i) {
+      while (turn.load(std::memory_order_acquire) != 1) {
+      }
+      turn.store(0, std::memory_order_release);
+    }
+  });
+  cpu_set_t before;
+  pthread_getaffinity_np(pthread_self(), sizeof before, &before);
+  if (!pin(0)) pinned = false;
+  const double t0 = now_s();
+  for (int i = 0; i < kTrips; ++i) {
+    turn.store(1, std::memory_order_release);
+    while (turn.load(std::memory_order_acquire) != 0) {
+    }
+  }
+  const double t = now_s() - t0;
+  other.join();
+  pthread_setaffinity_np(pthread_self(), sizeof before, &before);  // the threads it starts later
+  return pinned ? 1e9 * t / kTrips : -1;
 }
 
 std::string exact(double v) {
@@ -848,7 +889,9 @@ int main(int argc, char** argv) {
     const std::int64_t steps = o.steps ? o.steps : 1000;
     json sc;
     std::vector<Row> srows;
+    const double trip0 = core_round_trip_ns();
     sc["threads2"] = bench_case(o, big, "2 bed 60x60 2 threads", steps, 2, mpi ? 2 : 1, mpi, srows);
+    const double trip1 = core_round_trip_ns();
     rows.insert(rows.end(), srows.begin(), srows.end());
     const double fl1 = cases[wants(o, 1) ? 1 : 0]["forceline"]["ns_per_particle_step"];
     const double fl2 = sc["threads2"]["forceline"]["ns_per_particle_step"];
@@ -871,6 +914,11 @@ int main(int argc, char** argv) {
       sweep.push_back(bench_realisations(o, *state, n_steps, lammps));
     sc["realisations"] = sweep.back();
     sc["realisations_by_size"] = sweep;
+    sc["core_round_trip_ns"] = {trip0, trip1, core_round_trip_ns()};
+    std::printf(
+        "CPU 0 <-> CPU 1 cache-line round trip: %.0f ns before the two-thread run, %.0f "
+        "after it, %.0f after the realisations\n",
+        trip0, trip1, sc["core_round_trip_ns"][2].get<double>());
     out["scaling"] = sc;
   }
 
