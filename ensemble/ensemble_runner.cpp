@@ -771,9 +771,13 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
         todo.push_back(static_cast<std::int64_t>(q));
         continue;
       }
-      tidy_finished(realisation_dir(o.out, ks[q]), state, s);
       outcomes[q].status = RealisationOutcome::Status::skipped;
       outcomes[q].message = s.message;
+      try {  // not "unreadable" if this fails: the state is fine
+        tidy_finished(realisation_dir(o.out, ks[q]), state, s);
+      } catch (const std::exception& err) {
+        outcomes[q].message += std::string("; its folder could not be tidied: ") + err.what();
+      }
     } catch (const std::exception& err) {
       outcomes[q].status = RealisationOutcome::Status::failed;
       outcomes[q].message = std::string("finished state unreadable: ") + err.what() +
