@@ -74,8 +74,8 @@ double now_s() {
 
 // Round trip of one cache line between CPUs 0 and 1 (two pinned threads take turns writing
 // it), in ns; -1 where there are not two CPUs to pin to. On a VM whose two cores the host
-// places on one L3 or on two (a different CCD), this tells which: the two-thread and the
-// two-realisation checks on case 2 depend on it in opposite ways (docs/PERFORMANCE.md).
+// places on one L3 or on two (a different CCD), this tells which; the two-thread check on
+// case 2 follows it (docs/PERFORMANCE.md, "Thread scaling").
 double core_round_trip_ns() {
   if (std::thread::hardware_concurrency() < 2) return -1;
   alignas(64) std::atomic<int> turn{0};
