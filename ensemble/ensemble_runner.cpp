@@ -192,15 +192,20 @@ struct SnapshotClock {
   bool due(std::int64_t i, double t) const { return has(i) && t + 0.5 * e.model.dt >= target(i); }
 };
 
-// Removes the temporary files (".NAME.tmp.PID.N", write_atomically) of writes cut short by a
-// kill. In a folder other processes may be writing to (DIR itself, shared by shards), only
-// those whose writer is gone: removing a live writer's temporary would fail its rename.
+// A temporary file of a write (".NAME.tmp.PID.N", write_atomically) by its name.
+bool is_temporary(const std::string& name) {
+  return name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos;
+}
+
+// Removes the temporary files of writes cut short by a kill. In a folder other processes
+// may be writing to (DIR itself, shared by shards), only those whose writer is gone:
+// removing a live writer's temporary would fail its rename.
 void remove_temporaries(const fs::path& dir, bool only_dead_writers) {
   std::error_code ec;
   for (const auto& f : fs::directory_iterator(dir, ec)) {
     const std::string name = f.path().filename().string();
+    if (!is_temporary(name)) continue;
     const auto at = name.find(".tmp.");
-    if (name.size() < 2 || name[0] != '.' || at == std::string::npos) continue;
     if (only_dead_writers) {
       const long pid = std::atol(name.c_str() + at + 5);
       if (pid <= 0 || pid == static_cast<long>(::getpid()) ||
@@ -257,16 +262,25 @@ void create_text_exclusively(const fs::path& path, const std::string& text) {
   fs::remove(tmp, ec);
 }
 
+bool has_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(dir, ec))
+    if (is_temporary(f.path().filename().string())) return true;
+  return false;
+}
+
 // A finished realisation's folder as a kill may have left it: between the state's rename
-// and the removal of the checkpoint it replaces (static states keep none), or before the
-// state's XDMF was written. Both are finished here, under the realisation's lock (skipped
-// if another process holds it: that one is finishing the folder itself).
+// and the removal of the checkpoint it replaces (static states keep none), before the
+// state's XDMF was written, or inside that write (its temporary). All are finished here,
+// under the realisation's lock (skipped if another process holds it: that one is finishing
+// the folder itself).
 void tidy_finished(const fs::path& dir, const std::string& state_path, const ParticleState& s) {
   const fs::path ckpt = dir / "checkpoint.h5", xdmf = dir / "state.xdmf";
   const bool stale_checkpoint = s.is_static && fs::exists(ckpt);
-  if (!stale_checkpoint && fs::exists(xdmf)) return;
+  if (!stale_checkpoint && fs::exists(xdmf) && !has_temporaries(dir)) return;
   const FileLock lock((dir / ".lock").string(), false);
   if (!lock.held()) return;
+  remove_temporaries(dir, false);  // this process holds the folder's lock
   std::error_code ec;
   if (stale_checkpoint) fs::remove(ckpt, ec);
   if (!fs::exists(xdmf)) write_xdmf(xdmf.string(), state_path, s);

@@ -161,8 +161,9 @@ TEST_CASE("--realisations below an ensemble's count says so and runs (here: skip
 
 TEST_CASE("a folder left half tidied by a kill after its state was written is finished") {
   // A SIGKILL between the rename of state.h5 and the removal of the checkpoint it replaces
-  // left both (the random-kill test below hit it about once in 40 runs), and one before the XDMF
-  // was written leaves none. The rerun skips the realisation and finishes its folder.
+  // left both (the random-kill test below hit it in 2 of 60 runs), one before the XDMF was
+  // written leaves none, and one inside the XDMF's write leaves its temporary. The rerun
+  // skips the realisation and finishes its folder.
   const std::string base = test::scratch("ens_half_tidied_" + std::to_string(getpid()));
   ScratchOwner owner{base};
   const std::string out = base + "/out";
@@ -177,10 +178,14 @@ TEST_CASE("a folder left half tidied by a kill after its state was written is fi
   fs::copy_file(checkpoint_of(base + "/paused", 0), checkpoint_of(out, 0));
   const std::string xdmf = ensemble::realisation_dir(out, 1) + "/state.xdmf";
   fs::remove(xdmf);
+  // the temporary of a killed XDMF write (write_atomically names it .NAME.tmp.PID.N)
+  const std::string leftover = ensemble::realisation_dir(out, 2) + "/.state.xdmf.tmp.99999.0";
+  std::ofstream(leftover) << "<?xml version=\"1.0\" ?>\n<Xdmf";
   const auto written = fs::last_write_time(state_of(out, 0));
   const auto rep = run(options(exp, out, 1));
   CHECK(rep.skipped == kN);
   CHECK_FALSE(fs::exists(checkpoint_of(out, 0)));
+  CHECK_FALSE(fs::exists(leftover));
   REQUIRE(fs::exists(xdmf));
   CHECK(test::read_text(xdmf) ==
         test::read_text(ensemble::realisation_dir(reference(), 1) + "/state.xdmf"));
