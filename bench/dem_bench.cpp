@@ -680,25 +680,35 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps, bo
   const std::string dir = o.work + "/realisations_" + s.name + "_" + std::to_string(s.p.size());
   fc::SimulationConfig cfg = s.cfg;
   cfg.threads = 1;
+  // Each Simulation is built and set up in the thread that runs it, as forceline run's
+  // workers do (ensemble/ensemble_runner.cpp): its memory is then allocated (from that
+  // thread's malloc arena) and first written by the thread that runs it. Built on the main
+  // thread, two beds of 55 296 grains ran at x1.66-1.67 here against x1.97-1.98 so
+  // (session 25, docs/PERFORMANCE.md). The clock starts when every thread has set up and
+  // stops when the last has run its steps.
+  const auto concurrent = [&](int count) {
+    std::atomic<int> ready{0};
+    std::atomic<bool> go{false};
+    std::vector<double> end(static_cast<std::size_t>(count));
+    std::vector<std::thread> threads;
+    for (int q = 0; q < count; ++q)
+      threads.emplace_back([&, q] {
+        fc::Simulation sim(cfg, s.p);
+        sim.setup();
+        ready.fetch_add(1);
+        while (!go.load()) std::this_thread::yield();
+        sim.run(steps);
+        end[static_cast<std::size_t>(q)] = now_s();
+      });
+    while (ready.load() < count) std::this_thread::yield();
+    const double t0 = now_s();
+    go = true;
+    for (auto& t : threads) t.join();
+    return *std::max_element(end.begin(), end.end()) - t0;
+  };
   for (int r = 0; r < o.repeat; ++r) {
-    {
-      fc::Simulation a(cfg, s.p);
-      a.setup();
-      const double t0 = now_s();
-      a.run(steps);
-      t1 = std::min(t1, now_s() - t0);
-    }
-    {
-      fc::Simulation a(cfg, s.p), b(cfg, s.p);
-      a.setup();
-      b.setup();
-      const double t0 = now_s();
-      std::thread ta([&] { a.run(steps); });
-      std::thread tb([&] { b.run(steps); });
-      ta.join();
-      tb.join();
-      t2 = std::min(t2, now_s() - t0);
-    }
+    t1 = std::min(t1, concurrent(1));
+    t2 = std::min(t2, concurrent(2));
     if (lammps) {
       const LmpResult one = run_lammps(dir + "/one", s, steps, 1);
       const auto [a, b] = run_lammps_two(dir, s, steps);
