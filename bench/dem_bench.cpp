@@ -683,7 +683,7 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps, bo
   // Each Simulation is built and set up in the thread that runs it, as forceline run's
   // workers do (ensemble/ensemble_runner.cpp): its memory is then allocated (from that
   // thread's malloc arena) and first written by the thread that runs it. Built on the main
-  // thread, two beds of 55 296 grains ran at x1.66-1.67 here against x1.97-1.98 so
+  // thread, two beds of 55 296 grains ran at x1.66-1.67 here against x1.97-2.01 so
   // (session 25, docs/PERFORMANCE.md). The clock starts when every thread has set up and
   // stops when the last has run its steps.
   const auto concurrent = [&](int count) {
