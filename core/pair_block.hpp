@@ -41,6 +41,18 @@ struct PairBlock {
   alignas(64) double fs1[kCapacity], fs2[kCapacity], fs3[kCapacity];
 };
 
+// One thread's block, on pages of its own. A block is written for every 128 touching pairs
+// (some 800 times a step per thread on case 2); two threads' blocks side by side in one
+// allocation share the cache lines (and the page) at their boundary, and the prefetchers keep
+// pulling those lines into the other core. At 2 threads on case 2 the thread whose block came
+// second ran its rows 27-32 % slower than alone, whichever CPU it ran on, and as fast as alone
+// with its neighbour's block elsewhere (docs/PERFORMANCE.md, "Thread scaling"). Page-aligned
+// and a whole number of pages (32 KiB), a block shares no page with anything else.
+struct alignas(4096) ThreadPairBlock {
+  PairBlock block;
+};
+static_assert(sizeof(ThreadPairBlock) % 4096 == 0);
+
 // The functions below are always_inline: core/kernels_avx512.cpp builds the force loop
 // for AVX-512 and must hold no out-of-line copy of a function the generic code shares
 // (tests/check_kernel_isolation.cmake).

@@ -280,7 +280,7 @@ void Simulation::pair_forces(bool update_history) {
   if (T == 1) {
     clear(0, n);
     pack_particles(0, n);
-    rows(view, 0, n, pair_blocks_[0], n, nullptr, update_history, max_overlap_);
+    rows(view, 0, n, pair_blocks_[0].block, n, nullptr, update_history, max_overlap_);
   } else {
     if (static_cast<int>(thread_buf_.size()) < T) thread_buf_.resize(static_cast<std::size_t>(T));
     // per-thread overlap maxima in member buffers: no allocation in the step loop
@@ -302,7 +302,7 @@ void Simulation::pair_forces(bool update_history) {
       clear(static_cast<std::size_t>(part[t]), split);  // only this thread writes these
       pack_particles(static_cast<std::size_t>(part[t]), split);
 #pragma omp barrier  // every thread reads partners packed by others
-      rows(view, static_cast<std::size_t>(part[t]), split, pair_blocks_[t], split, buf.data(),
+      rows(view, static_cast<std::size_t>(part[t]), split, pair_blocks_[t].block, split, buf.data(),
            update_history, tmax[t]);
 #pragma omp barrier
       // each thread adds the earlier threads' contributions to its own particles, in thread

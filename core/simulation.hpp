@@ -187,7 +187,7 @@ class Simulation {
   std::vector<unsigned char> scratch_;
   std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
   std::vector<char> moved_;  // per thread: a particle moved past half the skin (drift)
-  std::vector<PairBlock> pair_blocks_;               // per-thread block of touching pairs
+  std::vector<ThreadPairBlock> pair_blocks_;         // per-thread block of touching pairs
   std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
   std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
