@@ -8,7 +8,7 @@
 namespace forceline::core {
 
 void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
-                     std::span<const double> y, std::span<const double> z) {
+                     std::span<const double> y, std::span<const double> z, int threads) {
   const std::size_t np = x.size();
   for (int a = 0; a < 3; ++a) {
     const double L = box.length(a);
@@ -37,6 +37,31 @@ void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
     if (periodic_[a] && n_[a] <= 2)
       stencil_[a] = n_[a] == 1 ? std::vector<int>{0} : std::vector<int>{0, 1};
   }
+
+  // the slowest axis: z, or for several threads the axis whose threads - 1 cuts (and one
+  // more where a periodic axis wraps) cross the fewest cells, ties kept on z, then y; an
+  // axis with fewer than two cells per thread is not cut
+  slowest_ = 2;
+  if (threads > 1) {
+    std::int64_t best = -1;
+    for (int a : {2, 1, 0}) {
+      if (a != 2 && n_[a] < 2 * threads) continue;
+      const std::int64_t across = cell_count() / n_[a];
+      const std::int64_t cuts = threads - 1 + (periodic_[a] && stencil_[a].size() == 3 ? 1 : 0);
+      if (best < 0 || across * cuts < best) {
+        best = across * cuts;
+        slowest_ = a;
+      }
+    }
+  }
+  // z before y before x among the other two
+  std::int32_t stride = 1;
+  for (int a : {0, 1, 2})
+    if (a != slowest_) {
+      stride_[a] = stride;
+      stride *= n_[a];
+    }
+  stride_[slowest_] = stride;
 
   const auto ncell = static_cast<std::size_t>(cell_count());
   cell_.resize(np);

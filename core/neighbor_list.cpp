@@ -18,11 +18,16 @@ void collect_rows(const CellGrid& grid, const NeighborInput& in, std::size_t beg
   const double L[3] = {box.length(0), box.length(1), box.length(2)};
   const bool per[3] = {box.periodic[0], box.periodic[1], box.periodic[2]};
   js.clear();
+  std::int32_t cell = -1;
+  int ix = 0, iy = 0, iz = 0;
   for (std::size_t i = begin; i < end; ++i) {
     const std::int32_t c = grid.cell_of_sorted(i);
-    const int ix = c % dims[0];
-    const int iy = (c / dims[0]) % dims[1];
-    const int iz = c / (dims[0] * dims[1]);
+    if (c != cell) {  // rows come in cell order: the divisions once per cell, not per row
+      cell = c;
+      ix = grid.coordinate(c, 0);
+      iy = grid.coordinate(c, 1);
+      iz = grid.coordinate(c, 2);
+    }
     const double xi = in.x[i], yi = in.y[i], zi = in.z[i], ri = in.radius[i];
     const bool frozen_i = in.flags[i] & kFrozen;
     const std::size_t before = js.size();
@@ -220,14 +225,22 @@ void NeighborList::partition(int threads) {
   // how far past its own rows each thread's partners reach (every pair looked at, not only
   // the rows' last: rows restored from a checkpoint are not trusted to be sorted)
   reach_.assign(static_cast<std::size_t>(threads), 0);
+  gap_.assign(static_cast<std::size_t>(threads), {0, 0});
   for (int t = 0; t < threads; ++t) {
     const auto lo = static_cast<std::size_t>(partition_[static_cast<std::size_t>(t)]);
     const auto hi = static_cast<std::size_t>(partition_[static_cast<std::size_t>(t) + 1]);
-    std::int32_t r = static_cast<std::int32_t>(hi);
+    const auto end = static_cast<std::int32_t>(hi);
+    far_.clear();
     if (hi > lo)
       for (std::int32_t k = cur_.offsets[lo]; k < cur_.offsets[hi]; ++k)
-        r = std::max(r, cur_.j[k] + 1);
-    reach_[static_cast<std::size_t>(t)] = r;
+        if (cur_.j[k] >= end) far_.push_back(cur_.j[k]);
+    std::sort(far_.begin(), far_.end());
+    reach_[static_cast<std::size_t>(t)] = far_.empty() ? end : far_.back() + 1;
+    std::pair<std::int32_t, std::int32_t> widest{end, end};
+    for (std::size_t q = 1; q < far_.size(); ++q)
+      if (far_[q] - far_[q - 1] - 1 > widest.second - widest.first)
+        widest = {far_[q - 1] + 1, far_[q]};
+    gap_[static_cast<std::size_t>(t)] = widest;
   }
 }
 

@@ -175,7 +175,7 @@ void Simulation::rebuild() {
         << " is not longer than twice the neighbour cutoff " << cell_cut_;
       throw std::invalid_argument(m.str());
     }
-  grid_.build(box, std::max(cell_cut_, 1e-12), p_.x, p_.y, p_.z);
+  grid_.build(box, std::max(cell_cut_, 1e-12), p_.x, p_.y, p_.z, cfg_.threads);
   const auto order = grid_.order();
   p_.permute(order, scratch_);
   for (auto& h : wall_hist_) {
@@ -292,13 +292,16 @@ void Simulation::pair_forces(bool update_history) {
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       // thread t writes its own particles [part[t], part[t + 1]) directly and buffers what
-      // it adds to later threads' particles, [part[t + 1], reach[t]): only that stretch is
-      // cleared and summed, not 6 n values per thread
+      // it adds to later threads' particles, [part[t + 1], reach[t]) less the gap its rows
+      // write nothing to: only that is cleared and summed, not 6 n values per thread
       const auto split = static_cast<std::size_t>(part[t + 1]);
       auto& buf = thread_buf_[t];
       const std::size_t len = 6 * (static_cast<std::size_t>(reach[t]) - split);
       if (buf.size() < len) buf.resize(len);  // grows only when the partners reach further
-      std::fill(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(len), 0.0);
+      const auto [gap_lo, gap_hi] = nlist_.partition_gap(t);
+      std::fill(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(6 * (gap_lo - split)), 0.0);
+      std::fill(buf.begin() + static_cast<std::ptrdiff_t>(6 * (gap_hi - split)),
+                buf.begin() + static_cast<std::ptrdiff_t>(len), 0.0);
       clear(static_cast<std::size_t>(part[t]), split);  // only this thread writes these
       pack_particles(static_cast<std::size_t>(part[t]), split);
 #pragma omp barrier  // every thread reads partners packed by others
@@ -313,10 +316,14 @@ void Simulation::pair_forces(bool update_history) {
                       p_.tx.data(), p_.ty.data(), p_.tz.data()};
       for (std::size_t u = 0; u < t; ++u) {
         const auto from = static_cast<std::size_t>(part[u + 1]);
-        const auto to = std::min(hi, static_cast<std::size_t>(reach[u]));
+        const auto [gap_lo, gap_hi] = nlist_.partition_gap(u);
         const double* src = thread_buf_[u].data();
-        for (std::size_t i = std::max(lo, from); i < to; ++i)
-          for (std::size_t c = 0; c < 6; ++c) f[c][i] += src[6 * (i - from) + c];
+        const auto add = [&](std::size_t b, std::size_t e) {
+          for (std::size_t i = std::max(lo, b); i < std::min(hi, e); ++i)
+            for (std::size_t c = 0; c < 6; ++c) f[c][i] += src[6 * (i - from) + c];
+        };
+        add(from, static_cast<std::size_t>(gap_lo));
+        add(static_cast<std::size_t>(gap_hi), static_cast<std::size_t>(reach[u]));
       }
     }
     for (int t = 0; t < T; ++t)
@@ -371,8 +378,7 @@ void Simulation::wall_forces(bool update_history) {
   const auto nt = static_cast<std::size_t>(T);
   const std::size_t nw = cfg_.walls.size();
   const bool guard = cfg_.guard;
-  wall_max_ov_.assign(nt, 0.0);
-  wall_max_particle_.assign(2 * nt, -1);  // (particle, wall) per thread
+  wall_max_.assign(nt, WallMax{});
   // The candidate lists hold while no particle has moved skin / 2 since the last build (the
   // rebuild test) and the wall has not moved; a recording evaluation (a state read from a
   // file, positions perhaps set by hand) takes the full pass.
@@ -390,7 +396,7 @@ void Simulation::wall_forces(bool update_history) {
   }
   // the force sums of wall w in thread t at w * T + t, and the contacts of a recording pass
   auto& partial = wall_partial_;
-  partial.assign(nw * nt, {0, 0, 0});
+  partial.assign(nw * nt, WallSums{});
   std::vector<std::vector<Contact>> rec(Record ? nw * nt : 0);
   // raw pointers, hoisted: the loop's stores cannot then make the compiler reload them.
   const double* px = p_.x.data();
@@ -460,11 +466,8 @@ void Simulation::wall_forces(bool update_history) {
         acc[0] += o.fx;
         acc[1] += o.fy;
         acc[2] += o.fz;
-        if (guard && R - o.r > wall_max_ov_[ts]) {
-          wall_max_ov_[ts] = R - o.r;
-          wall_max_particle_[2 * ts] = static_cast<std::int32_t>(i);
-          wall_max_particle_[2 * ts + 1] = static_cast<std::int32_t>(w);
-        }
+        if (guard && R - o.r > wall_max_[ts].overlap)
+          wall_max_[ts] = {R - o.r, static_cast<std::int32_t>(i), static_cast<std::int32_t>(w)};
         if constexpr (Record) {
           rec[w * nt + ts].push_back(
               make_contact(static_cast<std::int32_t>(i), -1, static_cast<std::int32_t>(w), c, o));
@@ -493,10 +496,10 @@ void Simulation::wall_forces(bool update_history) {
   max_wall_overlap_ = 0.0;
   max_wall_particle_ = max_wall_ = -1;
   for (std::size_t t = 0; t < nt; ++t)
-    if (wall_max_ov_[t] > max_wall_overlap_) {
-      max_wall_overlap_ = wall_max_ov_[t];
-      max_wall_particle_ = wall_max_particle_[2 * t];
-      max_wall_ = wall_max_particle_[2 * t + 1];
+    if (wall_max_[t].overlap > max_wall_overlap_) {
+      max_wall_overlap_ = wall_max_[t].overlap;
+      max_wall_particle_ = wall_max_[t].particle;
+      max_wall_ = wall_max_[t].wall;
     }
 }
 

@@ -191,10 +191,16 @@ class Simulation {
   std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
   std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
   std::vector<double> thread_max_ov_;                // per-thread largest overlap
-  std::vector<std::array<double, 3>> wall_partial_;  // per wall and thread, force sums
+  // What each thread writes at every wall contact, on a cache line of its own: two threads
+  // adding to one line would pass it between their cores at every contact.
+  struct alignas(64) WallSums : std::array<double, 3> {};
+  struct alignas(64) WallMax {
+    double overlap = 0.0;
+    std::int32_t particle = -1, wall = -1;
+  };
+  std::vector<WallSums> wall_partial_;  // per wall and thread, force sums
   std::vector<const std::vector<std::int32_t>*> wall_pass_index_;  // per wall, candidates
-  std::vector<double> wall_max_ov_;                  // per-thread largest wall overlap
-  std::vector<std::int32_t> wall_max_particle_;      // and its particle
+  std::vector<WallMax> wall_max_;  // per thread, the largest wall overlap and where
   // Per wall, the mobile particles that can touch it before the next neighbour build (within
   // R + skin of it at the last build's positions) and the wall as it was when they were
   // found; the wall pass visits only those while the wall has not moved. Built at the first

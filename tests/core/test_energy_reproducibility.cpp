@@ -94,18 +94,36 @@ TEST_CASE("energy error of a dense elastic frictionless cluster shrinks as dt^2"
 
 namespace {
 
-core::Particles deposit_run(int threads) {
+// Grains dropped on a floor in a periodic box: a tall one (the rows split across z at every
+// thread count), or a wide low one, packed closer (split across y at 2 and 3 threads:
+// CellGrid::build); `touching` gets the number of touching pairs at the end.
+core::Particles deposit_run(int threads, bool wide = false, std::int64_t* touching = nullptr) {
   core::SimulationConfig cfg = test::silbert_config();
-  cfg.gravity = {0, 0, -1};
+  cfg.gravity = {0, 0, wide ? -20.0 : -1.0};  // the wide bed has landed by the end
+  if (wide) cfg.contact.gamma_n = 500;        // and, damped harder, stays down
   cfg.threads = threads;
   cfg.box.lo = {0, 0, -1};
-  cfg.box.hi = {10, 10, 30};
+  cfg.box.hi = wide ? std::array<double, 3>{22, 22, 6} : std::array<double, 3>{10, 10, 30};
   cfg.box.periodic = {true, true, false};
   core::Wall floor;
   cfg.walls = {floor};
-  core::Simulation sim(cfg, test::lattice_cluster(8, 8, 10, 1.25, 0.5, 7, {0, 0, 1.0}));
-  sim.run(3000);
+  core::Simulation sim(cfg, wide ? test::lattice_cluster(18, 18, 3, 1.2, 0.2, 7, {0, 0, 0.6})
+                                 : test::lattice_cluster(8, 8, 10, 1.25, 0.5, 7, {0, 0, 1.0}));
+  sim.run(wide ? 12000 : 3000);
+  if (touching) {
+    *touching = 0;
+    for (const auto l : sim.neighbors().live) *touching += l;
+  }
   return sim.particles();
+}
+
+double max_z_difference(const core::Particles& a, const core::Particles& b) {
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t k = test::index_of(b, a.id[i]);
+    worst = std::max(worst, std::fabs(a.z[i] - b.z[k]));
+  }
+  return worst;
 }
 
 }  // namespace
@@ -121,14 +139,28 @@ TEST_CASE("same input and thread count give bitwise the same state (1, 2 and 3 t
   // 1 and 2 threads sum forces in a different order: equal to round-off, not bitwise
   const core::Particles a = deposit_run(1);
   for (int threads : {2, 3}) {
-    const core::Particles b = deposit_run(threads);
-    double worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::size_t k = test::index_of(b, a.id[i]);
-      worst = std::max(worst, std::fabs(a.z[i] - b.z[k]));
-    }
+    const double worst = max_z_difference(a, deposit_run(threads));
     MESSAGE("max |z(1 thread) - z(" << threads << " threads)| after 3000 steps: " << worst);
     CHECK(worst < 1e-6);  // chaotic growth of round-off over 0.3 time units stays tiny
+  }
+}
+
+TEST_CASE(
+    "a wide low bed, its rows cut across a periodic axis, repeats bitwise and moves as at 1 "
+    "thread") {
+  // Cut across y, a thread's rows have partners on both sides of its range, the far ones
+  // across the wrap (Simulation::pair_forces buffers those and skips the gap between): a
+  // partner's force lost or added twice there would move its grain by far more than 1e-6.
+  std::int64_t touching = 0;
+  const core::Particles a = deposit_run(1, true, &touching);
+  MESSAGE("wide bed: " << touching << " touching pairs among " << a.size() << " grains at the end");
+  REQUIRE(touching > 300);  // a bed in contact, not a gas of binary collisions
+  for (int threads : {2, 3}) {
+    const core::Particles b = deposit_run(threads, true);
+    CHECK_MESSAGE(test::bitwise_equal(b, deposit_run(threads, true)), "threads = " << threads);
+    const double worst = max_z_difference(a, b);
+    MESSAGE("wide bed: max |z(1 thread) - z(" << threads << " threads)|: " << worst);
+    CHECK(worst < 1e-6);  // the same bound as on the tall box above
   }
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 #include <utility>
 
+#include "core/cell_grid.hpp"
 #include "core_support.hpp"
 
 using namespace forceline;
@@ -92,6 +93,46 @@ TEST_CASE("neighbour list equals N^2 brute force: small periodic boxes (2 and 3 
 }
 TEST_CASE("neighbour list equals N^2 brute force at 2 threads") {
   check_config({true, true, false}, {10, 10, 8}, 500, true, 6, 2);
+}
+TEST_CASE(
+    "neighbour list equals N^2 brute force on a wide low box cut across y at 2 and 3 threads") {
+  check_config({true, true, false}, {16, 16, 3}, 500, true, 7, 2);
+  check_config({true, true, false}, {16, 16, 3}, 500, true, 8, 3);
+  check_config({false, false, false}, {16, 16, 3}, 500, true, 9, 2);
+}
+
+TEST_CASE("the cell order runs slowest along the axis whose thread cuts cross the fewest cells") {
+  const auto slowest = [](std::array<double, 3> L, std::array<bool, 3> periodic, int threads) {
+    core::Box box;
+    box.lo = {0, 0, 0};
+    box.hi = L;
+    box.periodic = periodic;
+    const std::vector<double> none;
+    core::CellGrid g;
+    g.build(box, 1.0, none, none, none, threads);
+    // the numbering is a bijection whatever the order: flat and coordinate invert each other
+    const auto& n = g.dims();
+    for (int iz = 0; iz < n[2]; ++iz)
+      for (int iy = 0; iy < n[1]; ++iy)
+        for (int ix = 0; ix < n[0]; ++ix) {
+          const std::int32_t c = g.flat(ix, iy, iz);
+          REQUIRE(g.coordinate(c, 0) == ix);
+          REQUIRE(g.coordinate(c, 1) == iy);
+          REQUIRE(g.coordinate(c, 2) == iz);
+        }
+    return g.slowest_axis();
+  };
+  // 1 thread: z slowest, as always
+  CHECK(slowest({20, 20, 4}, {true, true, false}, 1) == 2);
+  // a wide low periodic bed: cutting z crosses 20 x 20 cells, y twice (there and at the
+  // wrap) 20 x 4 each: y
+  CHECK(slowest({20, 20, 4}, {true, true, false}, 2) == 1);
+  // a tall silo: z, the smallest cross-section
+  CHECK(slowest({4, 4, 40}, {false, false, false}, 2) == 2);
+  // x long, not periodic: one cut across 3 x 3 cells
+  CHECK(slowest({40, 3, 3}, {false, false, false}, 2) == 0);
+  // an axis with fewer than two cells per thread is not cut
+  CHECK(slowest({3, 3, 20}, {false, false, false}, 2) == 2);
 }
 
 TEST_CASE("neighbour list stays complete as particles move (rebuild at half the skin)") {
