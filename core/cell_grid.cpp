@@ -54,7 +54,7 @@ void CellGrid::build(const Box& box, double min_cell, std::span<const double> x,
       }
     }
   }
-  // z before y before x among the other two
+  // the other two as before: the higher axis the slower
   std::int32_t stride = 1;
   for (int a : {0, 1, 2})
     if (a != slowest_) {

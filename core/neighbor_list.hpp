@@ -90,8 +90,9 @@ class NeighborList {
   // One past the largest partner index of each thread's rows (at least the part's end): a
   // thread's force writes beyond its own rows fall in [row_partition()[t + 1], reach[t]).
   std::span<const std::int32_t> partition_reach() const { return reach_; }
-  // The widest stretch [lo, hi) of that range that thread t's rows write nothing to (lo ==
-  // hi if none): a range cut twice on a periodic axis reaches the far end across the wrap.
+  // The widest stretch [lo, hi) between two of the partners that thread t's rows have past
+  // their range (lo == hi if none): its rows write nothing there. A range cut twice on a
+  // periodic axis has partners just past its end and at the far end, across the wrap.
   std::pair<std::int32_t, std::int32_t> partition_gap(std::size_t t) const { return gap_[t]; }
 
  private:

@@ -42,12 +42,13 @@ struct PairBlock {
 };
 
 // One thread's block, on pages of its own. A block is written for every 128 touching pairs
-// (some 800 times a step per thread on case 2); two threads' blocks side by side in one
-// allocation share the cache lines (and the page) at their boundary, and the prefetchers keep
-// pulling those lines into the other core. At 2 threads on case 2 the thread whose block came
-// second ran its rows 27-32 % slower than alone, whichever CPU it ran on, and as fast as alone
-// with its neighbour's block elsewhere (docs/PERFORMANCE.md, "Thread scaling"). Page-aligned
-// and a whole number of pages (32 KiB), a block shares no page with anything else.
+// (some 800 times a step per thread on case 2). With two threads' blocks side by side in one
+// allocation (the one's last lines on the same page as the other's first), the thread whose
+// block came second ran its rows 20-33 % slower than alone at 2 threads on case 2, whichever
+// CPU it ran on, and as fast as alone with its neighbour's block elsewhere (docs/
+// PERFORMANCE.md, "Thread scaling"; how is not measured, no hardware counters there: the
+// prefetchers, pulling in lines next to those touched, are the likely path). Page-aligned and
+// a whole number of pages (32 KiB), a block shares no page with anything else.
 struct alignas(4096) ThreadPairBlock {
   PairBlock block;
 };
