@@ -9,7 +9,11 @@
 //
 // Usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] [--cases 1,2,4]
 //                  [--cache DIR] [--work DIR] [--no-lammps] [--no-scaling] [--guard]
+//                  [--cpu N]
 // --guard: only the cost of the blow-up guard (issue 9), case 1 with it on and off.
+// --cpu N: the CPU that the one-thread, one-rank runs of both codes are pinned to (default
+// 0; -1: not pinned). Before the cases and after the scaling checks the same work is timed
+// on each CPU in turn (`cpu_probe` in the JSON).
 #include <pthread.h>
 #include <sched.h>
 #include <sys/stat.h>
@@ -55,6 +59,9 @@ struct Options {
   std::string work = "";
   std::int64_t steps = 0;  // 0: per-case default
   int repeat = 3;
+  // the CPU that every one-thread, one-rank run of both codes is pinned to (-1: none), so
+  // that the two codes are timed on the same core of a host whose cores differ
+  int cpu = 0;
   std::vector<int> cases{1, 2, 3, 4};
 };
 
@@ -72,6 +79,38 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Pins the calling thread to one CPU; false where that fails (no such CPU).
+bool pin_self(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
+}
+
+// The calling thread pinned to `cpu` while this lives (nothing where cpu < 0), then given
+// back the CPUs it had. What the thread starts meanwhile inherits the pin: the programs
+// (lmp, through std::system) and the threads (a realisation's std::thread). OpenMP's worker
+// threads would too, but a run at one thread starts none; the multi-thread runs are timed
+// outside any pin, so their workers get every CPU.
+class PinnedToCpu {
+ public:
+  explicit PinnedToCpu(int cpu) {
+    if (cpu < 0) return;
+    pthread_getaffinity_np(pthread_self(), sizeof before_, &before_);
+    pinned_ = pin_self(cpu);
+  }
+  ~PinnedToCpu() {
+    if (pinned_) pthread_setaffinity_np(pthread_self(), sizeof before_, &before_);
+  }
+  PinnedToCpu(const PinnedToCpu&) = delete;
+  PinnedToCpu& operator=(const PinnedToCpu&) = delete;
+  bool pinned() const { return pinned_; }
+
+ private:
+  cpu_set_t before_{};
+  bool pinned_ = false;
+};
+
 // Round trip of one cache line between CPUs 0 and 1 (two pinned threads take turns writing
 // it), in ns; -1 where there are not two CPUs to pin to. On a VM whose two cores the host
 // places on one L3 or on two (a different CCD), this tells which; the two-thread check on
@@ -79,34 +118,29 @@ double now_s() {
 double core_round_trip_ns() {
   if (std::thread::hardware_concurrency() < 2) return -1;
   alignas(64) std::atomic<int> turn{0};
-  const auto pin = [](int cpu) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-  };
   constexpr int kTrips = 200000;
   std::atomic<bool> pinned{true};
   std::thread other([&] {
-    if (!pin(1)) pinned = false;
+    if (!pin_self(1)) pinned = false;
     for (int i = 0; i < kTrips; ++i) {
       while (turn.load(std::memory_order_acquire) != 1) {
       }
       turn.store(0, std::memory_order_release);
     }
   });
-  cpu_set_t before;
-  pthread_getaffinity_np(pthread_self(), sizeof before, &before);
-  if (!pin(0)) pinned = false;
-  const double t0 = now_s();
-  for (int i = 0; i < kTrips; ++i) {
-    turn.store(1, std::memory_order_release);
-    while (turn.load(std::memory_order_acquire) != 0) {
+  double t = 0;
+  {
+    const PinnedToCpu pin(0);  // then back on the CPUs it had, for the threads it starts later
+    if (!pin.pinned()) pinned = false;
+    const double t0 = now_s();
+    for (int i = 0; i < kTrips; ++i) {
+      turn.store(1, std::memory_order_release);
+      while (turn.load(std::memory_order_acquire) != 0) {
+      }
     }
+    t = now_s() - t0;
   }
-  const double t = now_s() - t0;
   other.join();
-  pthread_setaffinity_np(pthread_self(), sizeof before, &before);  // the threads it starts later
   return pinned ? 1e9 * t / kTrips : -1;
 }
 
@@ -603,6 +637,10 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
   double generic_best = std::numeric_limits<double>::infinity();
   std::string dir = o.work + "/" + label;
   std::replace(dir.begin() + static_cast<std::ptrdiff_t>(o.work.size()) + 1, dir.end(), ' ', '_');
+  // one thread and one rank: both codes on the same CPU (left to the scheduler, the two
+  // could land on cores of different speed: session 27 saw CPU 0 run both codes 37 % slower
+  // than CPU 1 for minutes, and a case's best of each code come from different cores)
+  const PinnedToCpu pin(threads == 1 && ranks == 1 ? o.cpu : -1);
   for (int r = 0; r < o.repeat; ++r) {
     FlResult f = run_forceline(s, steps, threads);
     fl_all.push_back(ns_per(f.seconds, s.p.size(), steps));
@@ -653,7 +691,8 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
            {"rebuilds", best.rebuilds},
            {"ke_per_particle_end", best.ke_end},
            {"phases_ns", timers_json(best.timers, s.p.size(), steps)}}},
-         {"settle_ke_per_particle", s.settle_ke}};
+         {"settle_ke_per_particle", s.settle_ke},
+         {"pinned_cpu", pin.pinned() ? o.cpu : -1}};
   if (also_generic)
     j["forceline_generic"] = {{"ns_per_particle_step", row.generic_ns}, {"all_ns", generic_all}};
   if (lbest.ok) {
@@ -707,10 +746,16 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps, bo
     return *std::max_element(end.begin(), end.end()) - t0;
   };
   for (int r = 0; r < o.repeat; ++r) {
-    t1 = std::min(t1, concurrent(1));
+    {
+      const PinnedToCpu pin(o.cpu);  // the lone realisation where the one-thread cases run
+      t1 = std::min(t1, concurrent(1));
+    }
     t2 = std::min(t2, concurrent(2));
     if (lammps) {
-      const LmpResult one = run_lammps(dir + "/one", s, steps, 1);
+      const LmpResult one = [&] {
+        const PinnedToCpu pin(o.cpu);
+        return run_lammps(dir + "/one", s, steps, 1);
+      }();
       const auto [a, b] = run_lammps_two(dir, s, steps);
       if (!one.ok || !a.ok || !b.ok) {
         std::fprintf(stderr, "LAMMPS failed on two realisations of %s: %s\n", s.name.c_str(),
@@ -745,6 +790,35 @@ json bench_realisations(const Options& o, const State& s, std::int64_t steps, bo
   return j;
 }
 
+// The same work on each CPU in turn: `steps` of `bed` at one thread, pinned there. What each
+// core gave the code at that moment: on a host whose cores differ (a busy neighbour on one)
+// this shows it, and with it what the checks that use both cores (two threads, two
+// realisations) are measured against.
+json cpu_probe(const State& bed, std::int64_t steps) {
+  json j = json::array();
+  const int cpus = static_cast<int>(std::thread::hardware_concurrency());
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  std::printf("one thread of %s (N %zu, %lld steps) on each CPU, ns per particle-step:",
+              bed.name.c_str(), bed.p.size(), static_cast<long long>(steps));
+  for (int c = 0; c < cpus; ++c) {
+    const PinnedToCpu pin(c);
+    if (!pin.pinned()) continue;
+    const double ns = ns_per(run_forceline(bed, steps, 1).seconds, bed.p.size(), steps);
+    std::printf(" CPU %d %.1f", c, ns);
+    j.push_back({{"cpu", c}, {"ns_per_particle_step", ns}});
+    lo = std::min(lo, ns);
+    hi = std::max(hi, ns);
+  }
+  std::printf("\n");
+  if (hi > 1.1 * lo)  // the spread of one CPU's repeats on a quiet host is a few per cent
+    std::printf(
+        "the CPUs differ by %.0f %%: a one-thread time is then that of one core only, and the "
+        "checks that use two cores (two threads, two realisations) are against the pinned one\n",
+        100 * (hi / lo - 1));
+  std::fflush(stdout);
+  return j;
+}
+
 // The blow-up guard's cost (issue 9): case 1 with the overlap guard on and off
 // (SimulationConfig::guard compiles its tracking out of the pair loop), one thread,
 // interleaved on/off/off/on/... so that a change of load hits both alike; best of `repeat`.
@@ -752,6 +826,7 @@ json bench_guard(const Options& o, const State& bed, std::int64_t steps) {
   double best[2] = {std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::infinity()};
   std::vector<double> all[2];
+  const PinnedToCpu pin(o.cpu);
   for (int r = 0; r < o.repeat; ++r)
     for (int k = 0; k < 2; ++k) {
       const int on = (r + k) % 2 == 0 ? 1 : 0;  // on, off, off, on, on, off, ...
@@ -814,13 +889,20 @@ int main(int argc, char** argv) {
       o.repeat = std::stoi(value());
     else if (arg == "--cases")
       o.cases = parse_cases(value());
+    else if (arg == "--cpu")
+      o.cpu = std::stoi(value());
     else {
       std::fprintf(stderr,
                    "usage: dem_bench [--quick] [--out FILE] [--steps N] [--repeat R] "
                    "[--cases 1,2,3,4] [--cache DIR] [--work DIR] [--no-lammps] "
-                   "[--no-scaling] [--guard]\n");
+                   "[--no-scaling] [--guard] [--cpu N]\n");
       return arg == "--help" ? 0 : 2;
     }
+  }
+  if (o.cpu >= static_cast<int>(std::thread::hardware_concurrency())) {
+    std::fprintf(stderr, "dem_bench: --cpu %d: this machine has CPUs 0 to %u\n", o.cpu,
+                 std::thread::hardware_concurrency() - 1);
+    return 2;
   }
   if (o.quick) {
     o.repeat = 1;
@@ -873,6 +955,8 @@ int main(int argc, char** argv) {
   State bed;
   const bool need_bed = wants(o, 1) || wants(o, 2);
   if (need_bed) bed = settled_bed(o);
+  const std::int64_t probe_steps = o.steps ? o.steps : 500;
+  if (need_bed) out["cpu_probe"]["before"] = cpu_probe(bed, probe_steps);
   if (wants(o, 1)) {
     const std::int64_t steps = o.steps ? o.steps : 5000;
     cases.push_back(bench_case(o, bed, "1 bed 20x20", steps, 1, 1, lammps, rows));
@@ -932,6 +1016,10 @@ int main(int argc, char** argv) {
     out["scaling"] = sc;
   }
 
+  if (need_bed) out["cpu_probe"]["after"] = cpu_probe(bed, probe_steps);
+  if (o.cpu >= 0)
+    std::printf("one-thread, one-rank runs of both codes pinned to CPU %d (--cpu)\n", o.cpu);
+  out["pinned_cpu"] = o.cpu;
   print_table(rows);
   if (out.contains("scaling")) {
     const auto& sc = out["scaling"];
