@@ -637,9 +637,9 @@ json bench_case(const Options& o, const State& s, const std::string& label, std:
   double generic_best = std::numeric_limits<double>::infinity();
   std::string dir = o.work + "/" + label;
   std::replace(dir.begin() + static_cast<std::ptrdiff_t>(o.work.size()) + 1, dir.end(), ' ', '_');
-  // one thread and one rank: both codes on the same CPU (left to the scheduler, the two
-  // could land on cores of different speed: session 27 saw CPU 0 run both codes 37 % slower
-  // than CPU 1 for minutes, and a case's best of each code come from different cores)
+  // one thread and one rank: both codes on the same CPU. Left to the scheduler, the two can
+  // land on cores of different speed: in session 27 CPU 0 ran both codes 29-37 % slower than
+  // CPU 1 for minutes, and a case's best repeats of the two codes came from different cores.
   const PinnedToCpu pin(threads == 1 && ranks == 1 ? o.cpu : -1);
   for (int r = 0; r < o.repeat; ++r) {
     FlResult f = run_forceline(s, steps, threads);
