@@ -95,8 +95,8 @@ bool pin_self(int cpu) {
 class PinnedToCpu {
  public:
   explicit PinnedToCpu(int cpu) {
-    if (cpu < 0) return;
-    pthread_getaffinity_np(pthread_self(), sizeof before_, &before_);
+    // not pinned where the CPUs it had cannot be read: they could not be given back
+    if (cpu < 0 || pthread_getaffinity_np(pthread_self(), sizeof before_, &before_) != 0) return;
     pinned_ = pin_self(cpu);
   }
   ~PinnedToCpu() {
