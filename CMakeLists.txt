@@ -59,6 +59,7 @@ add_custom_target(forceline_git_revision
                   COMMENT "git revision of the source tree" VERBATIM)
 
 add_subdirectory(core)
+add_subdirectory(io)
 add_subdirectory(ensemble)
 add_subdirectory(closure)
 add_subdirectory(apps)

@@ -22,10 +22,11 @@
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/reducers/drift_fits.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
+#include "io/hdf5_file.hpp"
 
 #ifndef FORCELINE_SOURCE_DIR
 #define FORCELINE_SOURCE_DIR "."
@@ -96,7 +97,7 @@ struct Stamps {
   }
   void record(const std::string& stage, const std::string& fp, double seconds) {
     j[stage] = {{"inputs", fp}, {"seconds", seconds}};
-    ensemble::write_text_atomically(path, j.dump(1) + "\n");
+    io::write_text_atomically(path, j.dump(1) + "\n");
   }
 };
 
@@ -349,8 +350,8 @@ struct DriftProfile {
 // u(c) from the analysis; a Cartesian profile over -R..R is folded onto c > 0 as the odd
 // part (u(c) - u(-c)) / 2, the drift of a symmetric packing being odd in x.
 DriftProfile read_drift_profile(const std::string& analysis, bool axisym) {
-  ensemble::h5::Lock lock;
-  const auto f = ensemble::h5::File::open(analysis);
+  io::h5::Lock lock;
+  const auto f = io::h5::File::open(analysis);
   const auto d = f.root().group("drift");
   DriftProfile p;
   const auto c = d.read<double>("u_profile_coordinate");
@@ -407,8 +408,8 @@ json closure_json(const ensemble::Experiment& e, const SurfaceResult& s, const D
 
 // Random-walk tractions in the comparison layout (renamed to the DEM quantities).
 std::vector<closure::Observation> rw_observations(const std::string& analysis) {
-  ensemble::h5::Lock lock;
-  const auto f = ensemble::h5::File::open(analysis);
+  io::h5::Lock lock;
+  const auto f = io::h5::File::open(analysis);
   std::vector<closure::Observation> out;
   for (const auto& [group, quantity] :
        std::vector<std::pair<std::string, std::string>>{{"base_sigma_zz_rw", "base_sigma_zz"},
@@ -623,7 +624,7 @@ int run_pipeline(const PipelineOptions& o) {
     csv.precision(12);
     csv << "coordinate,height\n";
     for (std::size_t k = 0; k < surf.coord.size(); ++k) csv << surf.coord[k] << "," << surf.height[k] << "\n";
-    ensemble::write_text_atomically((dir / "free_surface.csv").string(), csv.str());
+    io::write_text_atomically((dir / "free_surface.csv").string(), csv.str());
   }
   const bool axisym = axisymmetric(e);
   const DriftProfile prof = read_drift_profile(analysis, axisym);
@@ -648,8 +649,8 @@ int run_pipeline(const PipelineOptions& o) {
   bool have_fit = false;
   for (const auto& f : all_forms) {
     if (f == "cubic") {  // fitted by the analysis on every bin (s = r / R_z needs the height)
-      ensemble::h5::Lock lock;
-      const auto h = ensemble::h5::File::open(analysis);
+      io::h5::Lock lock;
+      const auto h = io::h5::File::open(analysis);
       const auto fg = h.root().group("drift");
       if (!fg.has("fits/cubic")) {
         std::fprintf(stderr, "pipeline: [fit] cubic: not in %s (too few bins with walks)\n",
@@ -693,8 +694,8 @@ int run_pipeline(const PipelineOptions& o) {
   }
   double D = NAN, D_y = NAN;
   {
-    ensemble::h5::Lock lock;
-    const auto f = ensemble::h5::File::open(analysis);
+    io::h5::Lock lock;
+    const auto f = io::h5::File::open(analysis);
     D = f.root().group("diffusivity").number_attribute("D_x");
     D_y = f.root().group("diffusivity").number_attribute("D_y");
   }
@@ -713,7 +714,7 @@ int run_pipeline(const PipelineOptions& o) {
       }
     }
     json prof_j = {{"coordinate", prof.c}, {"u", prof.u}};
-    ensemble::write_text_atomically(
+    io::write_text_atomically(
         (dir / "drift_fits.json").string(),
         json({{"chosen", form},
               {"fit_range", o.drift_range ? json(*o.drift_range) : json(nullptr)},
@@ -753,7 +754,7 @@ int run_pipeline(const PipelineOptions& o) {
   const closure::Solution sol = closure::solve(cfg.problem);
   const std::string closure_fp = hex(fnv1a(cj_text));
   if (!stamps.matches("closure", closure_fp, {closure_cfg_path, (cdir / "closure.h5").string()})) {
-    ensemble::write_text_atomically(closure_cfg_path, cj_text);
+    io::write_text_atomically(closure_cfg_path, cj_text);
     closure::write_outputs(sol, cfg, cdir.string(), "forceline pipeline " + o.experiment);
     stamps.record("closure", closure_fp, sol.solve_seconds);
   }
@@ -761,8 +762,8 @@ int run_pipeline(const PipelineOptions& o) {
   const auto rw_obs = rw_observations(analysis);
   const auto rows_dem = closure::compare(sol, cfg.problem.geometry.depth, dem_obs);
   const auto rows_rw = closure::compare(sol, cfg.problem.geometry.depth, rw_obs);
-  closure::write_text_atomically((cdir / "compare_dem.csv").string(), closure::comparison_csv(rows_dem));
-  closure::write_text_atomically((cdir / "compare_rw.csv").string(), closure::comparison_csv(rows_rw));
+  io::write_text_atomically((cdir / "compare_dem.csv").string(), closure::comparison_csv(rows_dem));
+  io::write_text_atomically((cdir / "compare_rw.csv").string(), closure::comparison_csv(rows_rw));
   json rw_vs_dem = json::object();
   for (const auto& r : rw_obs)
     for (const auto& d : dem_obs)
@@ -852,8 +853,8 @@ int run_pipeline(const PipelineOptions& o) {
     }
   double worst_balance = 0, worst_resid = 0, worst_walk = 0;
   {
-    ensemble::h5::Lock lock;
-    const auto f = ensemble::h5::File::open(analysis);
+    io::h5::Lock lock;
+    const auto f = io::h5::File::open(analysis);
     const auto b = f.root().group("balance");
     for (double x : b.read<double>("dem_error")) worst_balance = std::max(worst_balance, std::fabs(x));
     for (double x : b.read<double>("residual_fraction")) worst_resid = std::max(worst_resid, std::fabs(x));
@@ -899,7 +900,7 @@ int run_pipeline(const PipelineOptions& o) {
     pj["wall_alpha"] = wall.alpha;
     pj["wall_alpha_reason"] = wall.reason;
   }
-  ensemble::write_text_atomically((dir / "pipeline_summary.json").string(), pj.dump(1) + "\n");
+  io::write_text_atomically((dir / "pipeline_summary.json").string(), pj.dump(1) + "\n");
 
   std::ostringstream md;
   md << "# " << e.name << ": forceline pipeline summary\n\n";
@@ -973,7 +974,7 @@ int run_pipeline(const PipelineOptions& o) {
         "- `closure/closure.json` (rerun with `forceline closure`), `closure/closure*.csv|h5`, "
         "`closure/compare_dem.csv`, `closure/compare_rw.csv`\n"
         "- `pipeline_summary.json`: the numbers above; `pipeline.json`: stage fingerprints\n";
-  ensemble::write_text_atomically((dir / "summary.md").string(), md.str());
+  io::write_text_atomically((dir / "summary.md").string(), md.str());
   std::printf("pipeline: done in %.1f s: %s/summary.md, figures in %s/\n", seconds_since(t_start),
               o.out.c_str(), figdir.string().c_str());
   return code;

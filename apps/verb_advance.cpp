@@ -13,9 +13,9 @@
 #include "core/lattice.hpp"
 #include "core/shear_history.hpp"
 #include "core/simulation.hpp"
-#include "ensemble/json_reader.hpp"
 #include "ensemble/lammps_import.hpp"
 #include "ensemble/model_config.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::apps {
 
@@ -87,8 +87,8 @@ Options parse(const Args& args) {
 
 int verb_advance(const Args& args) {
   Options o = parse(args);
-  const nlohmann::json j = ensemble::load_json_file(o.config);
-  ensemble::JsonReader r(j, o.config);
+  const nlohmann::json j = io::load_json_file(o.config);
+  io::JsonReader r(j, o.config);
   core::SimulationConfig cfg = ensemble::read_simulation_config(r);
   std::int64_t steps = r.integer("steps", 0);
   if (o.steps >= 0) steps = o.steps;
@@ -104,7 +104,7 @@ int verb_advance(const Args& args) {
     std::string dump = o.in;
     std::vector<int> frozen = o.frozen_types;
     if (r.has("initial")) {
-      ensemble::JsonReader ini = r.object("initial");
+      io::JsonReader ini = r.object("initial");
       if (dump.empty())
         dump = ini.string("dump");
       else
@@ -147,8 +147,8 @@ int verb_advance(const Args& args) {
     }
     source = dump;
   } else {
-    ensemble::JsonReader ini = r.object("initial");
-    ensemble::JsonReader l = ini.object("lattice");
+    io::JsonReader ini = r.object("initial");
+    io::JsonReader l = ini.object("lattice");
     core::LatticeSpec s;
     const auto n = l.numbers("n", 3);
     for (std::size_t a = 0; a < 3; ++a) {
@@ -176,7 +176,7 @@ int verb_advance(const Args& args) {
   }
   std::string out = o.out;
   if (r.has("output")) {
-    ensemble::JsonReader w = r.object("output");
+    io::JsonReader w = r.object("output");
     if (out.empty())
       out = w.string("dump", "");
     else

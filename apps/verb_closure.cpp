@@ -12,6 +12,7 @@
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
 #include "verbs.hpp"
 
 
@@ -90,7 +91,7 @@ int verb_closure(const Args& args) {
   if (!observed.empty()) {
     const auto rows = closure::compare(s, cfg.problem.geometry.depth, observed);
     const std::string path = out_dir + "/" + cfg.name + "_compare.csv";
-    closure::write_text_atomically(path, closure::comparison_csv(rows));
+    io::write_text_atomically(path, closure::comparison_csv(rows));
     std::printf("  comparison with %s:\n", compare_path.c_str());
     for (const auto& r : rows)
       std::printf(

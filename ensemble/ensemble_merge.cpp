@@ -8,7 +8,8 @@
 #include <stdexcept>
 
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/json_reader.hpp"
+#include "io/atomic_write.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
@@ -45,7 +46,7 @@ std::map<std::int64_t, std::string> reported_failures(const std::string& dir) {
   for (const auto& f : fs::directory_iterator(dir)) {
     const std::string name = f.path().filename().string();
     if (name.rfind("summary", 0) != 0 || f.path().extension() != ".json") continue;
-    const nlohmann::json s = load_json_file(f.path().string());
+    const nlohmann::json s = io::load_json_file(f.path().string());
     for (const auto& row : s.value("per_realisation", nlohmann::json::array()))
       if (row.value("status", std::string()) == "failed")
         failed[row.at("index").get<std::int64_t>()] =
@@ -61,7 +62,7 @@ void add_realisation(const fs::path& from, const fs::path& to) {
   fs::create_directories(to);
   auto put = [&](const fs::path& src) {
     const fs::path dst = to / src.filename();
-    write_atomically(dst.string(), [&](const std::string& tmp) {
+    io::write_atomically(dst.string(), [&](const std::string& tmp) {
       std::error_code ec;
       fs::create_hard_link(src, tmp, ec);
       if (ec) fs::copy_file(src, tmp, fs::copy_options::overwrite_existing);
@@ -119,19 +120,19 @@ GatheredStates gather_states(const std::vector<std::string>& dirs) {
     if (!fs::exists(exp))
       throw std::runtime_error(exp + ": not found (is " + dir +
                                " an ensemble folder written by forceline run?)");
-    const nlohmann::json j = load_json_file(exp);
+    const nlohmann::json j = io::load_json_file(exp);
     if (reference.is_null()) {
       reference = j;
       g.experiment = read_experiment(exp);
     } else if (j != reference) {
       throw std::invalid_argument(exp + " differs from " + dirs.front() + "/experiment.json at " +
-                                  json_difference(reference, j) +
+                                  io::json_difference(reference, j) +
                                   ": the folders hold different ensembles (merging needs the "
                                   "same experiment and seed)");
     }
     const fs::path meta = fs::path(dir) / "ensemble.json";
     if (fs::exists(meta)) {
-      const nlohmann::json m = load_json_file(meta.string());
+      const nlohmann::json m = io::load_json_file(meta.string());
       g.realisations = std::max(g.realisations, m.value("realisations", std::int64_t{0}));
       const int p = m.value("threads_per_realisation", -1);
       if (p > 0 && threads > 0 && p != threads)
@@ -229,7 +230,7 @@ MergeReport merge_ensembles(const std::vector<std::string>& dirs, const std::str
     for (const auto& f : fs::directory_iterator(dir)) {
       const std::string name = f.path().filename().string();
       if (name.rfind("summary_shard_", 0) != 0 || f.path().extension() != ".json") continue;
-      const nlohmann::json s = load_json_file(f.path().string());
+      const nlohmann::json s = io::load_json_file(f.path().string());
       longest = std::max(longest, s.value("run_wall_seconds", 0.0));
       summaries.push_back(fs::absolute(f.path()).lexically_normal().string());
     }
@@ -248,7 +249,7 @@ MergeReport merge_ensembles(const std::vector<std::string>& dirs, const std::str
   s["missing"] = rep.missing;
   s["run_wall_seconds_definition"] = "the longest run among the merged shard summaries";
   rep.summary_path = (fs::path(out) / "summary.json").string();
-  write_text_atomically(rep.summary_path, s.dump(1) + "\n");
+  io::write_text_atomically(rep.summary_path, s.dump(1) + "\n");
   return rep;
 }
 

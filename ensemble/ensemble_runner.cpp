@@ -20,9 +20,10 @@
 #include <sstream>
 #include <thread>
 
-#include "ensemble/json_reader.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
@@ -192,7 +193,7 @@ struct SnapshotClock {
   bool due(std::int64_t i, double t) const { return has(i) && t + 0.5 * e.model.dt >= target(i); }
 };
 
-// A temporary file of a write (".NAME.tmp.PID.N", write_atomically) by its name.
+// A temporary file of a write (".NAME.tmp.PID.N", io::write_atomically) by its name.
 bool is_temporary(const std::string& name) {
   return name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos;
 }
@@ -252,7 +253,7 @@ class FileLock {
 void create_text_exclusively(const fs::path& path, const std::string& text) {
   const fs::path tmp =
       path.parent_path() / ("." + path.filename().string() + ".new." + std::to_string(::getpid()));
-  write_text_atomically(tmp.string(), text);
+  io::write_text_atomically(tmp.string(), text);
   if (::link(tmp.c_str(), path.c_str()) != 0 && errno != EEXIST && !fs::exists(path)) {
     std::error_code ec;
     fs::rename(tmp, path, ec);
@@ -319,17 +320,19 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
     try {
       Checkpoint c = read_checkpoint(ckpt_path);
       if (c.provenance.experiment != e.source)
-        throw h5::Error(ckpt_path + ": written for a different experiment (first difference at " +
-                        json_difference(c.provenance.experiment, e.source) + ")");
+        throw io::h5::Error(ckpt_path +
+                            ": written for a different experiment (first difference at " +
+                            io::json_difference(c.provenance.experiment, e.source) + ")");
       if (c.provenance.realisation != k || c.provenance.seed != prov.seed)
-        throw h5::Error(ckpt_path + ": holds realisation " +
-                        std::to_string(c.provenance.realisation) + ", not " + std::to_string(k));
+        throw io::h5::Error(ckpt_path + ": holds realisation " +
+                            std::to_string(c.provenance.realisation) + ", not " +
+                            std::to_string(k));
       if (c.provenance.threads != e.model.threads)
-        throw h5::Error(ckpt_path + ": written with " + std::to_string(c.provenance.threads) +
-                        " threads per realisation; resuming with " +
-                        std::to_string(e.model.threads) +
-                        " would not continue bitwise (pass --threads-per-realisation " +
-                        std::to_string(c.provenance.threads) + ")");
+        throw io::h5::Error(ckpt_path + ": written with " + std::to_string(c.provenance.threads) +
+                            " threads per realisation; resuming with " +
+                            std::to_string(e.model.threads) +
+                            " would not continue bitwise (pass --threads-per-realisation " +
+                            std::to_string(c.provenance.threads) + ")");
       // continued under the other static criterion only from a time limit (--stop-energy)
       const std::string refusal = static_energy_change_refusal(e, c.progress, c.dynamic.time);
       if (!refusal.empty()) {
@@ -343,8 +346,8 @@ RealisationOutcome run_one(const Context& cx, std::int64_t k) {
       // a damaged protocol state must not index past the experiment's stages
       if (c.progress.stage < 0 || c.progress.stage > static_cast<int>(e.lifts.size()) ||
           (c.progress.lifting && c.progress.stage < 1))
-        throw h5::Error(ckpt_path + ": /progress: stage " + std::to_string(c.progress.stage) +
-                        " does not exist in the experiment");
+        throw io::h5::Error(ckpt_path + ": /progress: stage " + std::to_string(c.progress.stage) +
+                            " does not exist in the experiment");
       core::Simulation sim(e.model, std::move(c.particles), c.dynamic);
       core::Depositor dep(e.deposition, prov.seed);
       dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id,
@@ -649,7 +652,7 @@ EnsembleReport summarise_ensemble(const EnsembleOptions& o) {
       ensemble_summary(prepared.experiment, o.out, prepared.realisations, 1, 1, rep.outcomes, 0);
   s["shard"] = nullptr;
   s["run_wall_seconds_definition"] = "nothing run: summarised from the states on disk";
-  write_text_atomically(rep.summary_path, s.dump(1) + "\n");
+  io::write_text_atomically(rep.summary_path, s.dump(1) + "\n");
   return rep;
 }
 
@@ -684,11 +687,11 @@ void adopt_experiment_copy(const std::string& dir, const Experiment& e,
   const fs::path copy = fs::path(dir) / "experiment.json";
   fs::create_directories(dir);
   if (!fs::exists(copy)) create_text_exclusively(copy, e.source.dump(1) + "\n");
-  const nlohmann::json held = load_json_file(copy.string());
+  const nlohmann::json held = io::load_json_file(copy.string());
   if (held != e.source)
-    throw std::invalid_argument(dir + " holds a different experiment (" + copy.string() +
-                                " differs from " + source + " at " +
-                                json_difference(held, e.source) + "); use another --out folder");
+    throw std::invalid_argument(
+        dir + " holds a different experiment (" + copy.string() + " differs from " + source +
+        " at " + io::json_difference(held, e.source) + "); use another --out folder");
 }
 
 PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
@@ -719,7 +722,7 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   const FileLock lock((out / ".ensemble.lock").string(), true);
   nlohmann::json ensemble_meta = nlohmann::json::object();
   remove_temporaries(out, true);  // a kill while DIR's own files were being written
-  if (fs::exists(meta)) ensemble_meta = load_json_file(meta.string());
+  if (fs::exists(meta)) ensemble_meta = io::load_json_file(meta.string());
   int threads_per = o.threads_per_realisation > 0 ? o.threads_per_realisation : e.model.threads;
   if (o.threads_per_realisation <= 0 && ensemble_meta.contains("threads_per_realisation"))
     threads_per = ensemble_meta["threads_per_realisation"].get<int>();
@@ -738,7 +741,7 @@ PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {
   if (n < 0) n = ensemble_meta.value("realisations", std::int64_t{1});
   if (ensemble_meta.contains("realisations"))
     n = std::max<std::int64_t>(n, ensemble_meta["realisations"].get<std::int64_t>());
-  write_text_atomically(
+  io::write_text_atomically(
       meta.string(),
       nlohmann::json(
           {{"realisations", n},
@@ -776,7 +779,7 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
     try {
       const ParticleState s = read_state(state);
       if (s.provenance.experiment != e.source || s.provenance.realisation != ks[q])
-        throw h5::Error(state + ": belongs to another experiment or realisation");
+        throw io::h5::Error(state + ": belongs to another experiment or realisation");
       // stopped short of a time limit raised since (--max-time), with the checkpoint it
       // kept there: it goes on (and its state is replaced when it ends)
       const bool go_on = !s.is_static && s.time < e.max_time - 0.5 * e.model.dt &&
@@ -870,7 +873,7 @@ EnsembleReport run_ensemble(const EnsembleOptions& o) {
                                               std::to_string(o.shards) + ".json"
                                         : "summary.json";
   rep.summary_path = (out / name).string();
-  write_text_atomically(
+  io::write_text_atomically(
       rep.summary_path,
       ensemble_summary(e, o.out, n, o.shard, o.shards, outcomes, seconds_since(t0)).dump(1) + "\n");
   rep.outcomes = std::move(outcomes);

@@ -14,8 +14,8 @@
 #include "core/simulation.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
-#include "ensemble/json_reader.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
@@ -173,7 +173,7 @@ EnsembleStatus ensemble_status(const std::string& dir) {
   s.translational_only = e.static_translational_only;
   const fs::path meta = fs::path(dir) / "ensemble.json";
   if (fs::exists(meta))
-    s.realisations = load_json_file(meta.string()).value("realisations", std::int64_t{0});
+    s.realisations = io::load_json_file(meta.string()).value("realisations", std::int64_t{0});
   for (const auto& entry : fs::directory_iterator(dir))
     if (entry.is_directory())
       s.realisations =

@@ -12,13 +12,13 @@ namespace forceline::ensemble {
 
 namespace {
 
-std::pair<double, double> read_range(JsonReader& r, const std::string& key) {
+std::pair<double, double> read_range(io::JsonReader& r, const std::string& key) {
   const auto v = r.numbers(key, 2);
   if (!(v[1] > v[0])) r.fail(key, "expected [lo, hi] with hi > lo");
   return {v[0], v[1]};
 }
 
-std::pair<double, double> read_range(JsonReader& r, const std::string& key,
+std::pair<double, double> read_range(io::JsonReader& r, const std::string& key,
                                      std::pair<double, double> fallback) {
   if (!r.has(key)) {
     r.mark_read(key);
@@ -27,7 +27,7 @@ std::pair<double, double> read_range(JsonReader& r, const std::string& key,
   return read_range(r, key);
 }
 
-core::Region read_region(JsonReader& r, bool planar) {
+core::Region read_region(io::JsonReader& r, bool planar) {
   core::Region g;
   const std::string shape = r.choice("shape", {"cuboid", "cylinder", "annulus"}, "cuboid");
   const auto z = read_range(r, "z");
@@ -75,14 +75,14 @@ bool inside_box(const core::Box& b, const double lo[3], const double hi[3]) {
 }  // namespace
 
 Experiment read_experiment(const std::string& path) {
-  return read_experiment(load_json_file(path), path);
+  return read_experiment(io::load_json_file(path), path);
 }
 
 Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
   Experiment e;
   e.file = path;
   e.source = j;
-  JsonReader r(j, path);
+  io::JsonReader r(j, path);
   e.name = r.string("name", "experiment");
   e.geometry = r.choice("geometry", {"pile", "silo", "cylindrical_silo", "bed"}, "bed");
   e.scale = r.positive("scale", 1.0);
@@ -122,7 +122,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
   }
 
   if (r.has("bumpy_base")) {
-    JsonReader b = r.object("bumpy_base");
+    io::JsonReader b = r.object("bumpy_base");
     BumpyBase base;
     base.top = b.number("top", 0.0);
     base.diameter = b.positive("diameter", 1.0);
@@ -139,7 +139,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.base = base;
   }
   if (r.has("bumpy_side_walls")) {
-    for (JsonReader w : r.array_of_objects("bumpy_side_walls")) {
+    for (io::JsonReader w : r.array_of_objects("bumpy_side_walls")) {
       BumpySideWall s;
       s.inner = w.number("inner");
       const std::int64_t side = w.integer("side");
@@ -158,8 +158,8 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     }
   }
   {
-    JsonReader d = r.object("deposition");
-    JsonReader reg = d.object("region");
+    io::JsonReader d = r.object("deposition");
+    io::JsonReader reg = d.object("region");
     e.deposition.region = read_region(reg, e.planar);
     e.deposition.planar = e.planar;
     e.deposition.solid_fraction = d.positive("solid_fraction");
@@ -173,7 +173,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.deposition.count = d.integer("count");
     if (e.deposition.count < 1) d.fail("count", "must be >= 1");
     if (d.has("level_off")) {
-      JsonReader l = d.object("level_off");
+      io::JsonReader l = d.object("level_off");
       e.level_window = l.positive("window");
       e.level_growth = l.positive("growth", 0.01);
       e.level_start = l.non_negative("start", 0.0);
@@ -185,7 +185,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
       d.fail("region", "the deposition region is not inside the box");
   }
   if (r.has("deletion")) {
-    JsonReader d = r.object("deletion");
+    io::JsonReader d = r.object("deletion");
     core::DeletionRule rule;
     if (d.has("radius")) {
       rule.radial = true;
@@ -201,7 +201,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     e.deletion = rule;
   }
   if (r.has("stop")) {
-    JsonReader s = r.object("stop");
+    io::JsonReader s = r.object("stop");
     e.static_threshold = s.positive("threshold", 1e-10);
     e.static_window = s.positive("window", 1.0);
     e.max_time = s.positive("max_time", 1000.0);
@@ -213,8 +213,8 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     s.finish();
   }
   if (r.has("stages")) {
-    for (JsonReader st : r.array_of_objects("stages")) {
-      JsonReader l = st.object("lift");
+    for (io::JsonReader st : r.array_of_objects("stages")) {
+      io::JsonReader l = st.object("lift");
       LiftStage lift;
       lift.wall = l.string("wall");
       lift.velocity = l.positive("velocity", 0.8);
@@ -229,7 +229,7 @@ Experiment read_experiment(const nlohmann::json& j, const std::string& path) {
     }
   }
   if (r.has("snapshots")) {
-    JsonReader s = r.object("snapshots");
+    io::JsonReader s = r.object("snapshots");
     if (s.has("every") == s.has("times")) s.fail("give either 'every' or 'times'");
     if (s.has("every")) {
       e.snapshot_every = s.positive("every");

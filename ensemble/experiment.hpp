@@ -11,7 +11,7 @@
 
 #include "core/deposition.hpp"
 #include "core/simulation.hpp"
-#include "ensemble/json_reader.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 

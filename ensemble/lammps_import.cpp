@@ -10,6 +10,7 @@
 
 #include "core/lammps_dump.hpp"
 #include "core/neighbor_list.hpp"
+#include "io/atomic_write.hpp"
 
 namespace forceline::ensemble {
 
@@ -748,7 +749,7 @@ void write_lammps_dumps(const ParticleState& s, const core::ContactParams& model
   }
   core::write_dump_file(atoms_path, p, s.box, s.step, extra);
   core::write_contact_dump_file(contacts_path, p, s.contacts, s.box, s.step);
-  write_text_atomically(script_path, in.str());
+  io::write_text_atomically(script_path, in.str());
 }
 
 }  // namespace forceline::ensemble

@@ -7,12 +7,12 @@ namespace forceline::ensemble {
 
 namespace {
 
-int read_axis(JsonReader& r, const std::string& key, const std::string& fallback) {
+int read_axis(io::JsonReader& r, const std::string& key, const std::string& fallback) {
   const std::string a = r.choice(key, {"x", "y", "z"}, fallback);
   return a == "x" ? 0 : a == "y" ? 1 : 2;
 }
 
-core::ContactParams read_contact(JsonReader& r) {
+core::ContactParams read_contact(io::JsonReader& r) {
   core::ContactParams p;
   const std::string law = r.choice("law", {"hooke", "hertz"}, "hooke");
   p.law = law == "hertz" ? core::ContactLaw::hertz : core::ContactLaw::hooke;
@@ -28,10 +28,10 @@ core::ContactParams read_contact(JsonReader& r) {
 
 }  // namespace
 
-core::SimulationConfig read_simulation_config(JsonReader& r) {
+core::SimulationConfig read_simulation_config(io::JsonReader& r) {
   core::SimulationConfig c;
   if (r.has("contact")) {
-    JsonReader cr = r.object("contact");
+    io::JsonReader cr = r.object("contact");
     c.contact = read_contact(cr);
   }  // absent: Silbert 2001 defaults
   c.dt = r.positive("dt", 1e-4);
@@ -42,7 +42,7 @@ core::SimulationConfig read_simulation_config(JsonReader& r) {
   if (c.threads < 1) r.fail("threads", "must be >= 1");
   c.max_overlap = r.positive("max_overlap", 0.1);
   {
-    JsonReader b = r.object("box");
+    io::JsonReader b = r.object("box");
     const auto lo = b.numbers("lo", 3), hi = b.numbers("hi", 3);
     std::vector<double> per(3, 0);
     if (b.has("periodic")) {
@@ -64,7 +64,7 @@ core::SimulationConfig read_simulation_config(JsonReader& r) {
     b.finish();
   }
   if (r.has("walls")) {
-    for (JsonReader w : r.array_of_objects("walls")) {
+    for (io::JsonReader w : r.array_of_objects("walls")) {
       core::Wall wall;
       const std::string kind = w.choice("type", {"plane", "cylinder"}, "plane");
       wall.name = w.string("name", kind);
@@ -101,7 +101,7 @@ void validate_time_step(const core::SimulationConfig& c, double min_mass, const 
     m << file << ": /dt: time step " << c.dt << " resolves the contact time " << tc
       << " of the lightest pair with only " << tc / c.dt << " steps (need >= " << min_steps
       << "; use dt <= " << tc / min_steps << ")";
-    throw ConfigError(m.str());
+    throw io::ConfigError(m.str());
   }
 }
 

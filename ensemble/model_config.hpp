@@ -4,12 +4,12 @@
 #include <string>
 
 #include "core/simulation.hpp"
-#include "ensemble/json_reader.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
 // Reads keys contact, dt, skin, gravity, box, walls, threads, max_overlap of `r`.
-core::SimulationConfig read_simulation_config(JsonReader& r);
+core::SimulationConfig read_simulation_config(io::JsonReader& r);
 
 // Rejects a time step that resolves the contact of the lightest pair (m_eff = m_min / 2)
 // with fewer than `min_steps` steps (20 by default: the restitution error is then ~1%).

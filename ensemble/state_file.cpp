@@ -1,20 +1,12 @@
 #include "ensemble/state_file.hpp"
 
-#include <fcntl.h>
-#include <sys/statvfs.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <cerrno>
 #include <cmath>
 #include <csignal>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <random>
 #include <sstream>
+
+#include "io/atomic_write.hpp"
 
 #ifndef FORCELINE_VERSION
 #define FORCELINE_VERSION "unknown"
@@ -46,12 +38,12 @@ const char* kUnits =
     "time sqrt(d_p/g), velocity sqrt(g d_p), force m_p g, torque m_p g d_p";
 
 [[noreturn]] void bad(const std::string& where, const std::string& what) {
-  throw h5::Error(where + ": " + what);
+  throw io::h5::Error(where + ": " + what);
 }
 
 // ---- common pieces -----------------------------------------------------------------------
 
-void write_provenance(h5::Group& g, const Provenance& p, const char* format) {
+void write_provenance(io::h5::Group& g, const Provenance& p, const char* format) {
   g.set_attribute("format", format);
   g.set_attribute("schema_version", kSchemaVersion);
   g.set_attribute("experiment", p.experiment.dump());
@@ -64,7 +56,7 @@ void write_provenance(h5::Group& g, const Provenance& p, const char* format) {
 }
 
 // Format and schema version first, so a foreign or newer file is named as such.
-void check_format(const h5::Group& g, const char* format) {
+void check_format(const io::h5::Group& g, const char* format) {
   if (!g.has_attribute("format"))
     bad(g.file(),
         std::string("not a forceline file (no 'format' attribute; expected ") + format + ")");
@@ -77,11 +69,11 @@ void check_format(const h5::Group& g, const char* format) {
   if (v < 1) bad(g.file(), "invalid schema version " + std::to_string(v));
 }
 
-Provenance read_provenance(const h5::Group& g) {
+Provenance read_provenance(const io::h5::Group& g) {
   Provenance p;
   try {
-    p.experiment = parse_json(g.string_attribute("experiment"), "attribute 'experiment'");
-  } catch (const ConfigError& e) {
+    p.experiment = io::parse_json(g.string_attribute("experiment"), "attribute 'experiment'");
+  } catch (const io::ConfigError& e) {
     bad(g.where(""), e.what());
   }
   p.seed = g.unsigned_attribute("seed");
@@ -91,13 +83,13 @@ Provenance read_provenance(const h5::Group& g) {
   return p;
 }
 
-void write_particles(h5::Group g, const core::Particles& p, bool checkpointed_only) {
+void write_particles(io::h5::Group g, const core::Particles& p, bool checkpointed_only) {
   p.for_each_field([&](const char* name, const auto& v, bool ckpt) {
     if (!checkpointed_only || ckpt) g.write(name, v);
   });
 }
 
-core::Particles read_particles(const h5::Group& g, bool checkpointed_only) {
+core::Particles read_particles(const io::h5::Group& g, bool checkpointed_only) {
   core::Particles p;
   const std::size_t n = g.shape("x").rows;
   p.for_each_field([&](const char* name, auto& v, bool ckpt) {
@@ -120,7 +112,7 @@ core::Particles read_particles(const h5::Group& g, bool checkpointed_only) {
   return p;
 }
 
-void write_walls(h5::Group& g, const std::vector<core::Wall>& walls) {
+void write_walls(io::h5::Group& g, const std::vector<core::Wall>& walls) {
   nlohmann::json names = nlohmann::json::array();
   std::vector<std::int32_t> kind, axis;
   std::vector<double> mu, position, cx, cy, radius, zlo, zhi, velocity;
@@ -152,7 +144,7 @@ void write_walls(h5::Group& g, const std::vector<core::Wall>& walls) {
   g.write("velocity", velocity);
 }
 
-std::vector<core::Wall> read_walls(const h5::Group& g) {
+std::vector<core::Wall> read_walls(const io::h5::Group& g) {
   nlohmann::json names;
   try {
     names = nlohmann::json::parse(g.string_attribute("names"));
@@ -208,12 +200,12 @@ std::vector<double> flat3(const std::vector<std::array<double, 3>>& v) {
   return f;
 }
 
-void write_box(h5::Group& g, const core::Box& b) {
+void write_box(io::h5::Group& g, const core::Box& b) {
   nlohmann::json j = {{"lo", b.lo}, {"hi", b.hi}, {"periodic", b.periodic}};
   g.set_attribute("box", j.dump());
 }
 
-core::Box read_box(const h5::Group& g) {
+core::Box read_box(const io::h5::Group& g) {
   core::Box b;
   try {
     const auto j = nlohmann::json::parse(g.string_attribute("box"));
@@ -226,111 +218,15 @@ core::Box read_box(const h5::Group& g) {
   return b;
 }
 
-// ---- crash-safety test hook ----------------------------------------------------------------
-
-// FORCELINE_TEST_PAUSE_WRITE=STAGE:NAME:N stops this process inside its N-th atomic write of
-// a file called NAME, so that a test can SIGKILL it there (docs/ROBUSTNESS.md). STAGE is
-// "fill" (the temporary file half written: some datasets flushed to disk, the rest not),
-// "rename" (the temporary complete and synced, not yet renamed) or "renamed" (renamed, the
-// folder not yet synced). The process prints one line to stderr and sleeps until killed.
-struct PauseHook {
-  std::string stage, name;
-  long n = 0;
-  std::atomic<long> seen{0};
-};
-
-PauseHook* pause_hook() {
-  static PauseHook* hook = []() -> PauseHook* {
-    const char* v = std::getenv("FORCELINE_TEST_PAUSE_WRITE");
-    if (!v || !*v) return nullptr;
-    const std::string s = v;
-    const auto a = s.find(':'), b = s.rfind(':');
-    auto* h = new PauseHook;  // lives as long as the process
-    if (a != std::string::npos && b > a) {
-      h->stage = s.substr(0, a);
-      h->name = s.substr(a + 1, b - a - 1);
-      h->n = std::atol(s.c_str() + b + 1);
-    }
-    if (h->n < 1 || (h->stage != "fill" && h->stage != "rename" && h->stage != "renamed"))
-      throw std::invalid_argument("FORCELINE_TEST_PAUSE_WRITE='" + s +
-                                  "': expected STAGE:NAME:N with STAGE fill, rename or renamed");
-    return h;
-  }();
-  return hook;
-}
-
-// The stage at which the write in progress on this thread pauses ("" for none).
-thread_local std::string t_pause_stage;
-
-void pause_point(const char* stage, const std::string& file) {
-  if (t_pause_stage != stage) return;
-  std::fprintf(stderr, "forceline: test pause at '%s' while writing %s (pid %d)\n", stage,
-               file.c_str(), static_cast<int>(::getpid()));
-  std::fflush(stderr);
-  for (;;) ::pause();
-}
-
 // Closes (writes) a file built in memory; the "fill" stage pauses with half of it on disk.
-void close_pausing(h5::File& f, const std::string& tmp) {
-  f.close([&] { pause_point("fill", tmp); });
-}
-
-void fsync_path(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw h5::Error(path + ": cannot open for fsync: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) throw h5::Error(path + ": fsync failed: " + std::strerror(err));
+void close_pausing(io::h5::File& f, const std::string& tmp) {
+  f.close([&] { io::fill_pause_point(tmp); });
 }
 
 }  // namespace
 
 std::string code_version() {
   return std::string(FORCELINE_VERSION) + " (" + build_git_revision() + ")";
-}
-
-// ---- atomic writes -----------------------------------------------------------------------
-
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string&)>& fill) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path p(path);
-  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-  const fs::path tmp = dir / ("." + p.filename().string() + ".tmp." + std::to_string(::getpid()) +
-                              "." + std::to_string(counter++));
-  PauseHook* hook = pause_hook();
-  t_pause_stage = hook && p.filename() == hook->name && ++hook->seen == hook->n ? hook->stage : "";
-  try {
-    fill(tmp.string());
-    fsync_path(tmp.string(), false);
-    pause_point("rename", tmp.string());
-    std::error_code ec;
-    fs::rename(tmp, p, ec);
-    if (ec)
-      throw h5::Error(path + ": cannot rename the temporary file into place: " + ec.message());
-    pause_point("renamed", path);
-    fsync_path(dir.string(), true);
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    // a full disk (ENOSPC) or a file size limit (EFBIG): say how much room is left there
-    struct statvfs fsinfo {};
-    if (::statvfs(dir.c_str(), &fsinfo) != 0) throw;
-    const auto free_bytes = static_cast<unsigned long long>(fsinfo.f_bavail) * fsinfo.f_frsize;
-    throw h5::Error(std::string(e.what()) + " [" + std::to_string(free_bytes) +
-                    " bytes free on its file system; the previous " + p.filename().string() +
-                    ", if any, is untouched]");
-  }
-}
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  write_atomically(path, [&](const std::string& tmp) {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.close();
-    if (!f) throw h5::Error(tmp + ": cannot write: " + std::strerror(errno));
-  });
 }
 
 // ---- states ------------------------------------------------------------------------------
@@ -349,10 +245,10 @@ ParticleState capture_state(const core::Simulation& sim, bool planar) {
 }
 
 void write_state(const std::string& path, const ParticleState& s) {
-  h5::Lock lock;
-  write_atomically(path, [&](const std::string& tmp) {
-    h5::File f = h5::File::create(tmp);
-    h5::Group& root = f.root();
+  io::h5::Lock lock;
+  io::write_atomically(path, [&](const std::string& tmp) {
+    io::h5::File f = io::h5::File::create(tmp);
+    io::h5::Group& root = f.root();
     write_provenance(root, s.provenance, kStateFormat);
     root.set_attribute("kind", s.kind);
     root.set_attribute("dimension", static_cast<std::int64_t>(s.planar ? 2 : 3));
@@ -362,7 +258,7 @@ void write_state(const std::string& path, const ParticleState& s) {
     root.set_attribute("message", s.message);
     write_box(root, s.box);
     {
-      h5::Group r = root.create_group("run");
+      io::h5::Group r = root.create_group("run");
       const RunRecord& q = s.record;
       r.set_attribute("inserted", q.inserted);
       r.set_attribute("removed", q.removed);
@@ -381,7 +277,7 @@ void write_state(const std::string& path, const ParticleState& s) {
     }
     write_particles(root.create_group("particles"), s.particles, false);
     {
-      h5::Group c = root.create_group("contacts");
+      io::h5::Group c = root.create_group("contacts");
       const std::size_t m = s.contacts.size();
       std::vector<std::int64_t> i_id(m), j_id(m);
       std::vector<std::int32_t> i_index(m), j_index(m), wall(m);
@@ -412,7 +308,7 @@ void write_state(const std::string& path, const ParticleState& s) {
       c.write("overlap", overlap);
     }
     {
-      h5::Group w = root.create_group("walls");
+      io::h5::Group w = root.create_group("walls");
       write_walls(w, s.walls);
       w.write("force", flat3(s.wall_forces), 3);
     }
@@ -423,9 +319,9 @@ void write_state(const std::string& path, const ParticleState& s) {
 namespace {
 
 ParticleState read_state_impl(const std::string& path, bool payload) {
-  h5::Lock lock;
-  h5::File f = h5::File::open(path);
-  const h5::Group& root = f.root();
+  io::h5::Lock lock;
+  io::h5::File f = io::h5::File::open(path);
+  const io::h5::Group& root = f.root();
   check_format(root, kStateFormat);
   ParticleState s;
   s.provenance = read_provenance(root);
@@ -437,7 +333,7 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
   s.message = root.string_attribute("message");
   s.box = read_box(root);
   {
-    const h5::Group r = root.group("run");
+    const io::h5::Group r = root.group("run");
     RunRecord& q = s.record;
     q.inserted = r.integer_attribute("inserted");
     q.removed = r.integer_attribute("removed");
@@ -460,7 +356,7 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
   if (!payload) return s;
   s.particles = read_particles(root.group("particles"), false);
   const std::size_t n = s.particles.size();
-  const h5::Group w = root.group("walls");
+  const io::h5::Group w = root.group("walls");
   s.walls = read_walls(w);
   const std::size_t nw = s.walls.size();
   {
@@ -470,7 +366,7 @@ ParticleState read_state_impl(const std::string& path, bool payload) {
       s.wall_forces.push_back({force[3 * k], force[3 * k + 1], force[3 * k + 2]});
   }
   {
-    const h5::Group c = root.group("contacts");
+    const io::h5::Group c = root.group("contacts");
     const auto i_id = c.read<std::int64_t>("i_id");
     const std::size_t m = i_id.size();
     const auto j_id = c.read<std::int64_t>("j_id");
@@ -550,7 +446,7 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5_path, const 
     x << "   </Attribute>\n";
   });
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  write_text_atomically(xdmf_path, x.str());
+  io::write_text_atomically(xdmf_path, x.str());
 }
 
 // ---- checkpoints -------------------------------------------------------------------------
@@ -572,10 +468,10 @@ Checkpoint make_checkpoint(const RealisationRunner& r, Provenance prov, double w
 }
 
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
-  h5::Lock lock;
-  write_atomically(path, [&](const std::string& tmp) {
-    h5::File f = h5::File::create(tmp);
-    h5::Group& root = f.root();
+  io::h5::Lock lock;
+  io::write_atomically(path, [&](const std::string& tmp) {
+    io::h5::File f = io::h5::File::create(tmp);
+    io::h5::Group& root = f.root();
     write_provenance(root, c.provenance, kCheckpointFormat);
     const core::DynamicState& d = c.dynamic;
     root.set_attribute("step", d.step);
@@ -586,7 +482,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
     write_particles(root.create_group("particles"), c.particles, true);
     root.write("prev_index", d.prev_index);
     {
-      h5::Group g = root.create_group("neighbors");
+      io::h5::Group g = root.create_group("neighbors");
       g.write("offsets", d.rows.offsets);
       g.write("j", d.rows.j);
       g.write("s0", d.rows.s0);
@@ -597,13 +493,13 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       g.write("reference_z", d.reference[2]);
     }
     {
-      h5::Group g = root.create_group("walls");
+      io::h5::Group g = root.create_group("walls");
       write_walls(g, d.walls);
       for (std::size_t w = 0; w < d.wall_shear.size(); ++w)
         g.write("shear_" + std::to_string(w), d.wall_shear[w], 3);
     }
     {
-      h5::Group g = root.create_group("depositor");
+      io::h5::Group g = root.create_group("depositor");
       g.set_attribute("inserted", c.depositor.inserted);
       g.set_attribute("fills", c.depositor.fills);
       g.set_attribute("next_id", c.depositor.next_id);
@@ -613,7 +509,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
               std::vector<std::uint8_t>(c.depositor.rng.begin(), c.depositor.rng.end()));
     }
     {
-      h5::Group g = root.create_group("progress");
+      io::h5::Group g = root.create_group("progress");
       const RunProgress& p = c.progress;
       g.set_attribute("stage", static_cast<std::int64_t>(p.stage));
       g.set_attribute("lifting", p.lifting);
@@ -635,9 +531,9 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
-  h5::Lock lock;
-  h5::File f = h5::File::open(path);
-  const h5::Group& root = f.root();
+  io::h5::Lock lock;
+  io::h5::File f = io::h5::File::open(path);
+  const io::h5::Group& root = f.root();
   check_format(root, kCheckpointFormat);
   Checkpoint c;
   c.provenance = read_provenance(root);
@@ -655,7 +551,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     bad(root.where("prev_index"),
         std::to_string(d.prev_index.size()) + " values for " + std::to_string(n) + " particles");
   {
-    const h5::Group g = root.group("neighbors");
+    const io::h5::Group g = root.group("neighbors");
     auto& r = d.rows;
     r.offsets = g.read<std::int32_t>("offsets");
     r.j = g.read<std::int32_t>("j");
@@ -683,7 +579,7 @@ Checkpoint read_checkpoint(const std::string& path) {
             "particle " + std::to_string(i) + " has an out-of-range previous index");
   }
   {
-    const h5::Group g = root.group("walls");
+    const io::h5::Group g = root.group("walls");
     d.walls = read_walls(g);
     for (std::size_t w = 0; w < d.walls.size(); ++w) {
       auto v = g.read<double>("shear_" + std::to_string(w), n > 0 ? 3 : 0);
@@ -693,7 +589,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     }
   }
   {
-    const h5::Group g = root.group("depositor");
+    const io::h5::Group g = root.group("depositor");
     c.depositor.inserted = g.integer_attribute("inserted");
     c.depositor.fills = g.integer_attribute("fills");
     c.depositor.next_id = g.integer_attribute("next_id");
@@ -710,7 +606,7 @@ Checkpoint read_checkpoint(const std::string& path) {
       bad(g.where("rng_state"), "not a valid random-number generator state");
   }
   {
-    const h5::Group g = root.group("progress");
+    const io::h5::Group g = root.group("progress");
     RunProgress& p = c.progress;
     p.stage = static_cast<int>(g.integer_attribute("stage"));
     p.lifting = g.integer_attribute("lifting") != 0;

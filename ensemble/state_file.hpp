@@ -4,7 +4,7 @@
 // ParaView, and checkpoints (everything needed to continue the run bitwise). Files are
 // written atomically (temporary file in the same folder, close, fsync, rename) and read with
 // validation: format and schema version, required datasets with consistent sizes, Fletcher32
-// checksums; a truncated, corrupt or foreign file throws h5::Error naming the file and what
+// checksums; a truncated, corrupt or foreign file throws io::h5::Error naming the file and what
 // is wrong.
 #include <array>
 #include <cstdint>
@@ -16,7 +16,7 @@
 #include "core/deposition.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/experiment.hpp"
-#include "ensemble/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble {
 
@@ -98,11 +98,5 @@ struct Checkpoint {
 Checkpoint make_checkpoint(const RealisationRunner& r, Provenance prov, double wall_seconds);
 void write_checkpoint(const std::string& path, const Checkpoint& c);
 Checkpoint read_checkpoint(const std::string& path);
-
-// Writes `path` through a temporary file in the same folder: `fill(tmp_path)` writes the
-// temporary, which is then fsync'ed and renamed over `path` (and the folder fsync'ed).
-// A crash at any moment leaves either the old file or the new one, never a mixture.
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& fill);
-void write_text_atomically(const std::string& path, const std::string& text);
 
 }  // namespace forceline::ensemble

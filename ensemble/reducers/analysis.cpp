@@ -8,9 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/reducers/drift_fits.hpp"
+#include "io/atomic_write.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble::reducers {
 
@@ -313,9 +314,9 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
     for (int i = 0; i < g.nc; ++i) layer_volume[static_cast<std::size_t>(k)] += g.volume(i);
   }
   const Profile mean_zz = mean_profile(r.layer_zz, heights, layer_volume);
-  write_atomically(path, [&](const std::string& tmp) {
-    h5::Lock lock;
-    h5::File f = h5::File::create(tmp);
+  io::write_atomically(path, [&](const std::string& tmp) {
+    io::h5::Lock lock;
+    io::h5::File f = io::h5::File::create(tmp);
     auto& root = f.root();
     root.set_attribute("kind", "analysis");
     root.set_attribute("states", static_cast<std::int64_t>(r.states.size()));
@@ -475,7 +476,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
       if (q < p.stderr_.size() && std::isfinite(p.stderr_[q])) o << p.stderr_[q];
       o << "\n";
     }
-    write_text_atomically(prefix + "_" + name + ".csv", o.str());
+    io::write_text_atomically(prefix + "_" + name + ".csv", o.str());
   };
   csv("base_sigma_zz", base_zz);
   csv("base_sigma_xz", base_cz);
@@ -490,7 +491,7 @@ void write_analysis(const std::string& path, const AnalysisResult& r, const Anal
   const auto& D = r.diffusivity;
   for (std::size_t q = 0; q < D.depth.size(); ++q)
     o << D.depth[q] << "," << D.var_x[q] << "," << D.var_y[q] << "," << D.groups[q] << "\n";
-  write_text_atomically(prefix + "_diffusivity.csv", o.str());
+  io::write_text_atomically(prefix + "_diffusivity.csv", o.str());
 }
 
 }  // namespace forceline::ensemble::reducers

@@ -266,7 +266,7 @@ FlowLines flow_lines(const FlowFields& f, double dense) {
   return l;
 }
 
-void write_lines(h5::Group& parent, const std::string& name, const std::vector<Line>& lines,
+void write_lines(io::h5::Group& parent, const std::string& name, const std::vector<Line>& lines,
                  double z0) {
   auto gr = parent.create_group(name);
   for (std::size_t q = 0; q < lines.size(); ++q) {
@@ -279,7 +279,7 @@ void write_lines(h5::Group& parent, const std::string& name, const std::vector<L
   }
 }
 
-void write_flow(h5::Group& root, const Flow& flow, double dense, double deposition_end) {
+void write_flow(io::h5::Group& root, const Flow& flow, double dense, double deposition_end) {
   auto fg = root.create_group("flow");
   const auto nc = static_cast<std::size_t>(flow.grid.nc);
   std::int64_t written = 0;

@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "ensemble/experiment.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/reducers/bins.hpp"
 #include "ensemble/reducers/fields.hpp"
 #include "ensemble/reducers/network.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble::reducers {
 
@@ -110,12 +110,12 @@ struct FlowLines {
 FlowLines flow_lines(const FlowFields& f, double dense);
 
 // Lines as n x 2 tables (c, height above z0), datasets "0", "1", ... of group `name`.
-void write_lines(h5::Group& parent, const std::string& name, const std::vector<Line>& lines,
+void write_lines(io::h5::Group& parent, const std::string& name, const std::vector<Line>& lines,
                  double z0);
 
 // Writes group `flow` under `root` (schema in docs/FORMATS.md, "Analysis"); heights above
 // the base (grid z0). `deposition_end` is T of paper fig. 7 (mean last release time of the
 // static states) for the scaled deposition time.
-void write_flow(h5::Group& root, const Flow& flow, double dense, double deposition_end);
+void write_flow(io::h5::Group& root, const Flow& flow, double dense, double deposition_end);
 
 }  // namespace forceline::ensemble::reducers

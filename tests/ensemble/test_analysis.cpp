@@ -252,7 +252,7 @@ TEST_CASE("release times: later grains lie higher, and analyse writes flow, surf
   // written: /flow per snapshot with its time, the free surface, the cubic fit (a pile)
   const std::string out = test::scratch("analysis_flow_out") + "/analysis.h5";
   write_analysis(out, r, opt);
-  ensemble::h5::File file = ensemble::h5::File::open(out);
+  io::h5::File file = io::h5::File::open(out);
   const auto flow = file.root().group("flow");
   CHECK(flow.integer_attribute("snapshots") == 4);
   const auto s0 = flow.group("0000");
@@ -281,7 +281,7 @@ TEST_CASE("release times: later grains lie higher, and analyse writes flow, surf
   // the silo ensemble has no snapshots: no /flow
   const std::string out2 = test::scratch("analysis_noflow_out") + "/analysis.h5";
   write_analysis(out2, analyse_states(tiny_ensemble().e, tiny_ensemble().states, opt), opt);
-  CHECK(!ensemble::h5::File::open(out2).root().has("flow"));
+  CHECK(!io::h5::File::open(out2).root().has("flow"));
 }
 
 TEST_CASE("analyse writes the closure's comparison layout and refuses a non-static state") {
@@ -289,7 +289,7 @@ TEST_CASE("analyse writes the closure's comparison layout and refuses a non-stat
   AnalysisOptions opt;
   const std::string out = test::scratch("analysis_out") + "/analysis.h5";
   write_analysis(out, analyse_states(ens.e, ens.states, opt), opt);
-  ensemble::h5::File f = ensemble::h5::File::open(out);
+  io::h5::File f = io::h5::File::open(out);
   for (const char* g : {"base_sigma_zz", "base_sigma_xz", "wall_shear", "mean_sigma_zz"}) {
     CAPTURE(g);
     const auto grp = f.root().group(g);
@@ -308,7 +308,7 @@ TEST_CASE("the cross-section mean sigma_zz is the merged fields' and carries a s
   const AnalysisResult r = analyse_states(ens.e, ens.states, opt);
   const std::string out = test::scratch("analysis_mean_zz") + "/analysis.h5";
   write_analysis(out, r, opt);
-  ensemble::h5::File f = ensemble::h5::File::open(out);
+  io::h5::File f = io::h5::File::open(out);
   const auto grp = f.root().group("mean_sigma_zz");
   const auto value = grp.read<double>("value");
   const auto se = grp.read<double>("stderr");

@@ -8,9 +8,9 @@
 #include <map>
 
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
+#include "io/hdf5_file.hpp"
 
 using namespace forceline;
 namespace fs = std::filesystem;
@@ -462,7 +462,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
          const std::string ens = copy_ensemble(d);
          std::uint64_t at = 0;
          {
-           auto f = ensemble::h5::File::open(state0(ens));
+           auto f = io::h5::File::open(state0(ens));
            const auto chunks = f.root().group("contacts").storage("fn");
            REQUIRE(!chunks.empty());
            at = chunks.front().first + chunks.front().second / 2;
@@ -475,7 +475,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        "a state file from another program",
        [](const std::string& d) {
          const std::string ens = copy_ensemble(d);
-         auto f = ensemble::h5::File::create(state0(ens));
+         auto f = io::h5::File::create(state0(ens));
          f.root().write("x", std::vector<double>{1, 2});
          f.close();
          return analyse(ens, {});
@@ -493,7 +493,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        "a state of a newer schema",
        [](const std::string& d) {
          const std::string ens = copy_ensemble(d);
-         auto f = ensemble::h5::File::open(state0(ens), true);
+         auto f = io::h5::File::open(state0(ens), true);
          f.root().set_attribute("schema_version", ensemble::kSchemaVersion + 1);
          f.close();
          return analyse(ens, {});
@@ -503,7 +503,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        "a state that is not static",
        [](const std::string& d) {
          const std::string ens = copy_ensemble(d);
-         auto f = ensemble::h5::File::open(state0(ens), true);
+         auto f = io::h5::File::open(state0(ens), true);
          f.root().set_attribute("is_static", std::int64_t{0});
          f.close();
          return analyse(ens, {});

@@ -14,9 +14,9 @@
 #include <thread>
 
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
+#include "io/hdf5_file.hpp"
 
 using namespace forceline;
 namespace fs = std::filesystem;
@@ -549,7 +549,7 @@ TEST_CASE("corrupt checkpoints (truncated, a flipped payload byte) are named, th
     // a byte in the middle of the stored payload of /particles/x
     std::uint64_t at = 0;
     {
-      auto f = ensemble::h5::File::open(flipped);
+      auto f = io::h5::File::open(flipped);
       const auto chunks = f.root().group("particles").storage("x");
       REQUIRE(chunks.size() == 1);
       at = chunks[0].first + chunks[0].second / 2;

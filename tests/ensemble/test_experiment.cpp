@@ -42,7 +42,7 @@ ensemble::Experiment pile_without_deletion() {
 std::string error_of(const json& j) {
   try {
     ensemble::read_experiment(j, "exp.json");
-  } catch (const ensemble::ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return e.what();
   }
   return "";
@@ -241,7 +241,7 @@ TEST_CASE("a JSON syntax error names the file, line and column") {
   try {
     ensemble::read_experiment(path.string());
     FAIL("no error");
-  } catch (const ensemble::ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     const std::string m = e.what();
     CHECK(m.find(path.string() + ":3:") != std::string::npos);
   }

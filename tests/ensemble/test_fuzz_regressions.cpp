@@ -55,7 +55,7 @@ TEST_CASE("fuzz regression inputs: the experiment and closure readers") {
     // command line reads it (the message then names the file)
     const std::string text = test::read_text(path);
     try {
-      (void)ensemble::read_experiment(ensemble::parse_json(text, path), path);
+      (void)ensemble::read_experiment(io::parse_json(text, path), path);
     } catch (const std::exception&) {
     }
     try {
@@ -64,7 +64,7 @@ TEST_CASE("fuzz regression inputs: the experiment and closure readers") {
     }
     try {
       (void)ensemble::read_experiment(path);
-    } catch (const ensemble::ConfigError& e) {
+    } catch (const io::ConfigError& e) {
       CHECK(std::string(e.what()).rfind(path, 0) == 0);
     }
   }

@@ -10,11 +10,11 @@ namespace {
 std::string error_of(const std::string& text) {
   try {
     const auto j = nlohmann::json::parse(text);
-    ensemble::JsonReader r(j, "model.json");
+    io::JsonReader r(j, "model.json");
     auto cfg = ensemble::read_simulation_config(r);
     r.finish();
     ensemble::validate_time_step(cfg, 0.512, "model.json");  // lightest grain d = 0.8
-  } catch (const ensemble::ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return e.what();
   }
   return "";
@@ -26,7 +26,7 @@ const char* kBox = R"("box": {"lo": [0,0,0], "hi": [10,10,10]})";
 
 TEST_CASE("a valid model reads with Silbert defaults") {
   const auto j = nlohmann::json::parse(std::string("{") + kBox + "}");
-  ensemble::JsonReader r(j, "model.json");
+  io::JsonReader r(j, "model.json");
   const auto c = ensemble::read_simulation_config(r);
   r.finish();
   CHECK(c.contact.kn == 2e5);

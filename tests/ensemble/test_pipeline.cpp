@@ -14,8 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "closure/expression.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble_support.hpp"
+#include "io/hdf5_file.hpp"
 
 using namespace forceline;
 using nlohmann::json;
@@ -118,12 +118,12 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
     CHECK_MESSAGE(fs::exists(out + f), (out + f));
   for (const char* f : {"/analysis.h5", "/analysis_total.h5", "/closure/closure.h5"}) {
     INFO((out + f));
-    CHECK_NOTHROW(ensemble::h5::File::open(out + f));
+    CHECK_NOTHROW(io::h5::File::open(out + f));
   }
   {
     // the variance curve behind D: the CSV holds the analysis' depths, and the straight fit
     // of its rows over the analysis' fit range gives back its D_x (to the CSV's 12 digits)
-    const auto a = ensemble::h5::File::open(out + "/analysis.h5");
+    const auto a = io::h5::File::open(out + "/analysis.h5");
     const auto g = a.root().group("diffusivity");
     const auto depth = g.read<double>("depth");
     const double lo = g.number_attribute("fit_lo"), hi = g.number_attribute("fit_hi");

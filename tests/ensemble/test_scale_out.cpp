@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble_support.hpp"
+#include "io/hdf5_file.hpp"
 
 using namespace forceline;
 namespace fs = std::filesystem;
@@ -91,8 +91,8 @@ void check_same_states(const std::string& a, const std::string& b) {
 }
 
 template <class T>
-void check_same_dataset(const ensemble::h5::File& a, const ensemble::h5::File& b,
-                        const std::string& group, const std::string& name) {
+void check_same_dataset(const io::h5::File& a, const io::h5::File& b, const std::string& group,
+                        const std::string& name) {
   INFO(group << "/" << name);
   const auto x = a.root().group(group).read<T>(name, 0);
   const auto y = b.root().group(group).read<T>(name, 0);
@@ -104,7 +104,7 @@ void check_same_dataset(const ensemble::h5::File& a, const ensemble::h5::File& b
 // hdf5-tools is installed (datasets and attributes, lines and CSV sources included).
 void check_same_analysis(const std::string& a, const std::string& b) {
   INFO("comparing " << a << " with " << b);
-  const auto fa = ensemble::h5::File::open(a), fb = ensemble::h5::File::open(b);
+  const auto fa = io::h5::File::open(a), fb = io::h5::File::open(b);
   CHECK(fa.root().integer_attribute("states") == kN);
   CHECK(fb.root().integer_attribute("states") == kN);
   for (const char* name :

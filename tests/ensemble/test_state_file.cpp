@@ -8,9 +8,9 @@
 
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
-#include "ensemble/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
+#include "io/hdf5_file.hpp"
 
 using namespace forceline;
 namespace fs = std::filesystem;
@@ -33,7 +33,7 @@ bool contains(const std::string& s, const std::string& part) {
 // The middle byte of the first stored chunk of dataset `name`: payload, not metadata.
 std::uint64_t payload_offset(const std::string& file, const std::string& group,
                              const std::string& name) {
-  ensemble::h5::File f = ensemble::h5::File::open(file);
+  io::h5::File f = io::h5::File::open(file);
   const auto chunks = f.root().group(group).storage(name);
   REQUIRE(!chunks.empty());
   return chunks.front().first + chunks.front().second / 2;
@@ -214,7 +214,7 @@ bool run_h5py(const std::string& python, const std::string& script, const std::s
 template <class T>
 void replace_dataset(const std::string& file, const std::string& group, const std::string& name,
                      const std::vector<T>& values, std::size_t cols = 1) {
-  auto f = ensemble::h5::File::open(file, true);
+  auto f = io::h5::File::open(file, true);
   auto g = f.root().group(group);
   g.remove(name);
   g.write(name, values, cols);
@@ -239,7 +239,7 @@ std::string expand(const std::string& fragment, const std::string& path) {
 }
 
 void set_root_attribute(const std::string& file, const std::string& name, std::int64_t v) {
-  auto f = ensemble::h5::File::open(file, true);
+  auto f = io::h5::File::open(file, true);
   f.root().set_attribute(name, v);
   f.close();
 }
@@ -353,7 +353,7 @@ copy(src, dst)
        {"@: cannot open the file (missing or unreadable)"}},
       {"an HDF5 file from another program",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::create(bad);
+         auto f = io::h5::File::create(bad);
          f.root().write("data", std::vector<double>{1, 2, 3});
          f.close();
          return true;
@@ -367,7 +367,7 @@ copy(src, dst)
        {"@: /", ": not chunked (forceline stores data in chunks with a Fletcher32 checksum"}},
       {"/particles a dataset, not a group",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          f.root().remove("particles");
          f.root().write("particles", std::vector<double>{1, 2, 3});
          f.close();
@@ -402,7 +402,7 @@ copy(src, dst)
        {"@: invalid schema version 0"}},
       {"an experiment attribute nested 5000 levels deep",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          f.root().set_attribute("experiment", std::string(5000, '[') + std::string(5000, ']'));
          f.close();
          return true;
@@ -410,7 +410,7 @@ copy(src, dst)
        {"@: /: attribute 'experiment': JSON nested deeper than 64 levels"}},
       {"a missing dataset",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          f.root().group("particles").remove("wy");
          f.close();
          return true;
@@ -418,7 +418,7 @@ copy(src, dst)
        {"@: /particles/wy: missing dataset"}},
       {"a missing group",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          f.root().remove("walls");
          f.close();
          return true;
@@ -426,7 +426,7 @@ copy(src, dst)
        {"@: /walls: missing group"}},
       {"a missing attribute",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          f.root().remove_attribute("time");
          f.close();
          return true;
@@ -446,7 +446,7 @@ copy(src, dst)
        {"@: /particles/mass: ", " values, expected "}},
       {"a contact naming a particle that does not exist",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          const auto m = f.root().group("contacts").read<std::int32_t>("i_index").size();
          f.close();
          replace_dataset(bad, "contacts", "i_index", std::vector<std::int32_t>(m, 1 << 30));
@@ -456,7 +456,7 @@ copy(src, dst)
        Kind::state},
       {"a neighbour pair naming a row that does not exist",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          const auto m = f.root().group("neighbors").read<std::int32_t>("j").size();
          f.close();
          replace_dataset(bad, "neighbors", "j", std::vector<std::int32_t>(m, 999999));
@@ -466,7 +466,7 @@ copy(src, dst)
        Kind::checkpoint},
       {"a neighbour pair naming its own row or an earlier one",
        [](const std::string& bad, Kind, std::size_t) {
-         auto f = ensemble::h5::File::open(bad, true);
+         auto f = io::h5::File::open(bad, true);
          const auto m = f.root().group("neighbors").read<std::int32_t>("j").size();
          f.close();
          if (m == 0) return false;

@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
     // read_experiment(path) minus the file read: parse, then the strict reader
-    (void)forceline::ensemble::read_experiment(forceline::ensemble::parse_json(text, "fuzz.json"),
+    (void)forceline::ensemble::read_experiment(forceline::io::parse_json(text, "fuzz.json"),
                                                "fuzz.json");
   } catch (const std::exception&) {
   }

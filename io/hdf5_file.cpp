@@ -1,4 +1,4 @@
-#include "ensemble/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 
 #include <fcntl.h>
 #include <hdf5.h>
@@ -11,7 +11,7 @@
 #include <mutex>
 #include <type_traits>
 
-namespace forceline::ensemble::h5 {
+namespace forceline::io::h5 {
 
 static_assert(std::is_same_v<hid_t, std::int64_t>, "HDF5 >= 1.10 with 64-bit hid_t expected");
 
@@ -466,22 +466,43 @@ std::vector<std::pair<std::uint64_t, std::uint64_t>> Group::storage(const std::s
   return out;
 }
 
-void Group::set_attribute(const std::string& name, const std::string& value) {
+namespace {
+
+void write_string_attribute(hid_t obj, const std::string& where, const std::string& name,
+                            const std::string& value, Text text) {
   quiet();
-  replace_attribute(h_.get(), name);
-  // fixed-length UTF-8, stored in the object header and so covered by its checksum (a
+  replace_attribute(obj, name);
+  // fixed-length, stored in the object header and so covered by its checksum (a
   // variable-length string would live in the global heap, which has none); h5py returns
   // it as bytes
   Handle type(H5Tcopy(H5T_C_S1));
   H5Tset_size(type.get(), std::max<std::size_t>(1, value.size()));
-  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
-  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  if (text == Text::utf8) {
+    H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+    H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  } else {
+    H5Tset_strpad(type.get(), H5T_STR_NULLTERM);
+  }
   Handle space(H5Screate(H5S_SCALAR));
-  Handle a(H5Acreate2(h_.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  Handle a(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
   std::string buf = value;
   if (buf.empty()) buf.push_back('\0');
   if (!a.valid() || H5Awrite(a.get(), type.get(), buf.data()) < 0)
-    fail(where(""), "cannot write attribute '" + name + "'");
+    fail(where, "cannot write attribute '" + name + "'");
+}
+
+}  // namespace
+
+void Group::set_attribute(const std::string& name, const std::string& value, Text text) {
+  write_string_attribute(h_.get(), where(""), name, value, text);
+}
+
+void Group::set_attribute_of(const std::string& object, const std::string& name,
+                             const std::string& value, Text text) {
+  quiet();
+  Handle o(H5Oopen(h_.get(), object.c_str(), H5P_DEFAULT));
+  if (!o.valid()) fail(where(object), "cannot open the object");
+  write_string_attribute(o.get(), where(object), name, value, text);
 }
 
 void Group::set_attribute(const std::string& name, double value) {
@@ -688,4 +709,4 @@ void File::close(const std::function<void()>& halfway) {
 
 File::~File() = default;
 
-}  // namespace forceline::ensemble::h5
+}  // namespace forceline::io::h5

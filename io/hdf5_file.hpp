@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace forceline::ensemble::h5 {
+namespace forceline::io::h5 {
 
 class Error : public std::runtime_error {
  public:
@@ -41,6 +41,10 @@ class Handle {
  private:
   std::int64_t id_ = -1;
 };
+
+// How a string attribute is typed: forceline's states, checkpoints and analyses hold UTF-8,
+// null padded; closure.h5 keeps the ASCII, null-terminated strings it has always had.
+enum class Text { utf8, ascii };
 
 // Shape of a dataset: rank 1 (rows) or 2 (rows x cols).
 struct Shape {
@@ -80,7 +84,7 @@ class Group {
   // storage): for tests that corrupt payloads and for the robustness fuzzers.
   std::vector<std::pair<std::uint64_t, std::uint64_t>> storage(const std::string& name) const;
 
-  void set_attribute(const std::string& name, const std::string& value);
+  void set_attribute(const std::string& name, const std::string& value, Text text = Text::utf8);
   void set_attribute(const std::string& name, const char* value) {
     set_attribute(name, std::string(value));
   }
@@ -93,6 +97,9 @@ class Group {
   void set_attribute(const std::string& name, bool value) {
     set_attribute(name, static_cast<std::int64_t>(value ? 1 : 0));
   }
+  // A string attribute of the dataset or group `object` of this group (a dataset's units).
+  void set_attribute_of(const std::string& object, const std::string& name,
+                        const std::string& value, Text text = Text::utf8);
   bool has_attribute(const std::string& name) const;
   void remove_attribute(const std::string& name);  // for tools and tests that edit files
   std::string string_attribute(const std::string& name) const;
@@ -153,4 +160,4 @@ class Lock {
   Lock& operator=(const Lock&) = delete;
 };
 
-}  // namespace forceline::ensemble::h5
+}  // namespace forceline::io::h5

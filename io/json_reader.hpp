@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace forceline::ensemble {
+namespace forceline::io {
 
 class ConfigError : public std::runtime_error {
  public:
@@ -23,6 +23,8 @@ inline constexpr int kMaxJsonDepth = 64;
 // Parses JSON text; `where` (a file name) starts every message. A syntax error names the
 // line and column.
 nlohmann::json parse_json(const std::string& text, const std::string& where);
+// The text of a JSON file as it is on disk; a folder or an unreadable file is a ConfigError.
+std::string read_json_text(const std::string& path);
 // Reads and parses a JSON file (parse_json, named by its path).
 nlohmann::json load_json_file(const std::string& path);
 
@@ -39,7 +41,10 @@ class JsonReader {
   const std::string& file() const { return file_; }
   const nlohmann::json& json() const { return j_; }
 
-  // Required and optional scalars; `lo`/`hi` bound numbers (inclusive unless strict).
+  // Which ends of a range are excluded: Open::lo reads "> lo", Open::hi "< hi".
+  enum class Open { none, lo, hi, both };
+
+  // Required and optional scalars.
   double number(const std::string& key);
   double number(const std::string& key, double fallback);
   double positive(const std::string& key);
@@ -50,11 +55,20 @@ class JsonReader {
   bool boolean(const std::string& key, bool fallback);
   std::string string(const std::string& key);
   std::string string(const std::string& key, const std::string& fallback);
+  std::string choice(const std::string& key, const std::vector<std::string>& allowed);
   std::string choice(const std::string& key, const std::vector<std::string>& allowed,
                      const std::string& fallback);
+  // A number in [lo, hi] (ends excluded as `open` says); else "out of range: v (expected ...)".
+  double number_in(const std::string& key, double lo, double hi, Open open);
+  double number_in(const std::string& key, double fallback, double lo, double hi, Open open);
+  std::int64_t integer_in(const std::string& key, std::int64_t fallback, std::int64_t lo,
+                          std::int64_t hi);
+  // `size` numbers (0: any number of them).
   std::vector<double> numbers(const std::string& key, std::size_t size);
   std::vector<double> numbers(const std::string& key, std::size_t size,
                               std::vector<double> fallback);
+  // An array of arrays of numbers, rows of any length (the caller checks the shape).
+  std::vector<std::vector<double>> number_rows(const std::string& key);
 
   JsonReader object(const std::string& key);
   std::vector<JsonReader> array_of_objects(const std::string& key);
@@ -69,9 +83,12 @@ class JsonReader {
 
  private:
   const nlohmann::json& at(const std::string& key);
+  std::vector<double> numbers_of(const nlohmann::json& v, const std::string& key,
+                                 std::size_t size) const;
+  void check_range(const std::string& key, double v, double lo, double hi, Open open) const;
   const nlohmann::json& j_;
   std::string file_, path_;
   std::set<std::string> read_;
 };
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::io

@@ -1,11 +1,11 @@
-#include "ensemble/json_reader.hpp"
+#include "io/json_reader.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-namespace forceline::ensemble {
+namespace forceline::io {
 
 namespace {
 std::string type_name(const nlohmann::json& v) {
@@ -50,15 +50,19 @@ nlohmann::json parse_json(const std::string& text, const std::string& where) {
   }
 }
 
-nlohmann::json load_json_file(const std::string& path) {
+std::string read_json_text(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw ConfigError(path + ": is a folder, not a JSON file");
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_json(ss.str(), path);
+  return ss.str();
+}
+
+nlohmann::json load_json_file(const std::string& path) {
+  return parse_json(read_json_text(path), path);
 }
 
 void JsonReader::fail(const std::string& message) const {
@@ -127,21 +131,64 @@ std::string JsonReader::string(const std::string& key, const std::string& fallba
   read_.insert(key);
   return has(key) ? string(key) : fallback;
 }
+namespace {
+std::string one_of(const std::string& s, const std::vector<std::string>& allowed) {
+  for (const auto& a : allowed)
+    if (s == a) return "";
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  return "'" + s + "' is not one of: " + list;
+}
+}  // namespace
+
+std::string JsonReader::choice(const std::string& key, const std::vector<std::string>& allowed) {
+  const std::string s = string(key);
+  if (const std::string bad = one_of(s, allowed); !bad.empty()) fail(key, bad);
+  return s;
+}
 std::string JsonReader::choice(const std::string& key, const std::vector<std::string>& allowed,
                                const std::string& fallback) {
   const std::string s = string(key, fallback);
-  for (const auto& a : allowed)
-    if (s == a) return s;
-  std::string list;
-  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-  fail(key, "'" + s + "' is not one of: " + list);
+  if (const std::string bad = one_of(s, allowed); !bad.empty()) fail(key, bad);
+  return s;
 }
-std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size) {
-  const auto& v = at(key);
-  if (!v.is_array())
-    fail(key, "expected an array of " + std::to_string(size) + " numbers, got " + type_name(v));
+void JsonReader::check_range(const std::string& key, double v, double lo, double hi,
+                             Open open) const {
+  const bool open_lo = open == Open::lo || open == Open::both;
+  const bool open_hi = open == Open::hi || open == Open::both;
+  if ((open_lo ? v > lo : v >= lo) && (open_hi ? v < hi : v <= hi)) return;
+  std::ostringstream s;
+  s << "out of range: " << v << " (expected " << (open_lo ? "> " : ">= ") << lo;
+  if (std::isfinite(hi)) s << " and " << (open_hi ? "< " : "<= ") << hi;
+  s << ")";
+  fail(key, s.str());
+}
+double JsonReader::number_in(const std::string& key, double lo, double hi, Open open) {
+  const double d = number(key);
+  check_range(key, d, lo, hi, open);
+  return d;
+}
+double JsonReader::number_in(const std::string& key, double fallback, double lo, double hi,
+                             Open open) {
+  read_.insert(key);
+  return has(key) ? number_in(key, lo, hi, open) : fallback;
+}
+std::int64_t JsonReader::integer_in(const std::string& key, std::int64_t fallback, std::int64_t lo,
+                                    std::int64_t hi) {
+  read_.insert(key);
+  if (!has(key)) return fallback;
+  const std::int64_t i = integer(key);
+  if (i < lo || i > hi)
+    fail(key, "out of range: " + std::to_string(i) + " (expected " + std::to_string(lo) + " to " +
+                  std::to_string(hi) + ")");
+  return i;
+}
+std::vector<double> JsonReader::numbers_of(const nlohmann::json& v, const std::string& key,
+                                           std::size_t size) const {
+  const std::string count = size ? std::to_string(size) + " numbers" : "numbers";
+  if (!v.is_array()) fail(key, "expected an array of " + count + ", got " + type_name(v));
   if (size && v.size() != size)
-    fail(key, "expected " + std::to_string(size) + " numbers, got " + std::to_string(v.size()));
+    fail(key, "expected " + count + ", got " + std::to_string(v.size()));
   std::vector<double> out;
   for (std::size_t k = 0; k < v.size(); ++k) {
     if (!v[k].is_number())
@@ -151,10 +198,21 @@ std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size
   }
   return out;
 }
+std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size) {
+  return numbers_of(at(key), key, size);
+}
 std::vector<double> JsonReader::numbers(const std::string& key, std::size_t size,
                                         std::vector<double> fallback) {
   read_.insert(key);
   return has(key) ? numbers(key, size) : fallback;
+}
+std::vector<std::vector<double>> JsonReader::number_rows(const std::string& key) {
+  const auto& v = at(key);
+  if (!v.is_array()) fail(key, "expected an array of arrays of numbers, got " + type_name(v));
+  std::vector<std::vector<double>> rows;
+  for (std::size_t k = 0; k < v.size(); ++k)
+    rows.push_back(numbers_of(v[k], key + "/" + std::to_string(k), 0));
+  return rows;
 }
 JsonReader JsonReader::object(const std::string& key) {
   const auto& v = at(key);
@@ -178,4 +236,4 @@ void JsonReader::finish() const {
     if (!read_.count(it.key())) fail(it.key(), "unknown key (misspelt?)");
 }
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::io
