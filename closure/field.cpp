@@ -17,6 +17,7 @@ Field Field::constant(double value) {
   s << "constant " << value;
   f.description_ = s.str();
   f.is_constant_ = true;
+  f.source_.value = value;
   return f;
 }
 
@@ -25,6 +26,7 @@ Field Field::expression(const std::string& text) {
   Field f;
   f.f_ = [e](const Variables& v) { return e(v); };
   f.description_ = "expression " + text;
+  f.source_ = {Source::Kind::expression, 0.0, text, nullptr};
   return f;
 }
 
@@ -35,10 +37,12 @@ Field Field::table(Table t) {
   f.description_ = "table " + std::to_string(t.x.size()) + " x " +
                    std::to_string(t.z.empty() ? 1 : t.z.size()) +
                    (scaled ? " in (x/Rz, z)" : " in (x, z)");
-  f.f_ = [t = std::move(t), scaled](const Variables& v) {
+  auto shared = std::make_shared<const Table>(std::move(t));
+  f.f_ = [shared, scaled](const Variables& v) {
     const double lateral = scaled ? (v.Rz > 0 ? v.x / v.Rz : 0.0) : v.x;
-    return t(lateral, v.z);
+    return (*shared)(lateral, v.z);
   };
+  f.source_ = {Source::Kind::table, 0.0, "", shared};
   return f;
 }
 
@@ -48,6 +52,7 @@ Field Field::preset(const std::string& name) {
   auto u = p.u;
   f.f_ = [u](const Variables& v) { return u(v.x, v.z, v.R, v.Rz); };
   f.description_ = "preset " + p.name + " (" + p.equation + ")";
+  f.source_ = {Source::Kind::preset, 0.0, name, nullptr};
   return f;
 }
 
@@ -55,6 +60,7 @@ Field Field::function(std::function<double(const Variables&)> fn, std::string de
   Field f;
   f.f_ = std::move(fn);
   f.description_ = std::move(description);
+  f.source_.kind = Source::Kind::function;
   return f;
 }
 

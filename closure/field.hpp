@@ -3,6 +3,7 @@
 // diffusivity D. Built from a constant, a named preset, an expression or a table; chosen
 // once, evaluated in the solver's loops through one indirect call.
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "closure/expression.hpp"
@@ -12,6 +13,15 @@ namespace forceline::closure {
 
 class Field {
  public:
+  // What the field was built from, so that it can be written back as JSON (closure/config.hpp).
+  struct Source {
+    enum class Kind { constant, expression, preset, table, function };
+    Kind kind = Kind::constant;
+    double value = 0;                    // constant
+    std::string text;                    // the expression's text, or the preset's name
+    std::shared_ptr<const Table> table;  // table
+  };
+
   Field();  // the constant 0
 
   static Field constant(double value);
@@ -23,11 +33,13 @@ class Field {
   double operator()(const Variables& v) const { return f_(v); }
   bool is_constant() const { return is_constant_; }
   const std::string& description() const { return description_; }
+  const Source& source() const { return source_; }
 
  private:
   std::function<double(const Variables&)> f_;
   std::string description_;
   bool is_constant_ = false;
+  Source source_;
 };
 
 }  // namespace forceline::closure

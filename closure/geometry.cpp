@@ -67,6 +67,7 @@ Geometry Geometry::cone_pile(Coordinates c, double R, double angle_deg) {
   g.kind = "cone_pile";
   g.coordinates = c;
   g.radius = R;
+  g.angle_deg = angle_deg;
   g.depth = R * std::tan(angle_deg * std::numbers::pi / 180.0);
   g.right = PiecewiseLinear{{0.0, g.depth}, {0.0, R}};
   g.validate();
@@ -79,6 +80,8 @@ Geometry Geometry::surface_pile(Coordinates c, const std::vector<double>& x,
   Geometry g;
   g.kind = "surface_pile";
   g.coordinates = c;
+  g.surface_x = x;
+  g.surface_h = h;
   g.radius = x.back();
   g.depth = h.front();
   // Depth below the top of the point at x[i] is h[0] - h[i]: R_z is the inverse table.
@@ -105,6 +108,7 @@ Geometry Geometry::inward_sloping_silo(double R, double H, double angle_deg, dou
   Geometry g;
   g.kind = "inward_sloping_silo";
   g.coordinates = Coordinates::axisymmetric;
+  g.angle_deg = angle_deg;
   g.radius = R;
   g.depth = H;
   g.left = PiecewiseLinear{{0.0, z_axis, H}, {R, 0.0, 0.0}};
@@ -120,6 +124,8 @@ Geometry Geometry::surface_inward_silo(const std::vector<double>& x, const std::
   Geometry g;
   g.kind = "surface_inward_silo";
   g.coordinates = Coordinates::axisymmetric;
+  g.surface_x = x;
+  g.surface_h = h;
   g.radius = x.back();
   g.depth = h.back();
   PiecewiseLinear left;

@@ -34,6 +34,10 @@ struct Geometry {
   PiecewiseLinear left = PiecewiseLinear::constant(0.0);
   PiecewiseLinear right = PiecewiseLinear::constant(1.0);
   Boundary left_boundary, right_boundary;
+  // What a pile or an inward silo was built from, to write it back as JSON (closure/config.hpp):
+  // its angle, or its measured surface; neither is recovered bit for bit from the bounds.
+  double angle_deg = 0;
+  std::vector<double> surface_x, surface_h;
 
   // A fixed rectangular region [x_min, x_max] x [0, H] with the given ends.
   static Geometry channel(Coordinates c, double x_min, double x_max, double H, Boundary left,

@@ -1,14 +1,15 @@
 #include "closure/output.hpp"
 
-#include <hdf5.h>
-
 #include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "io/hdf5_file.hpp"
 
 namespace forceline::closure {
 
@@ -33,77 +34,6 @@ std::string temp_name(const fs::path& final_path) {
   return (final_path.parent_path() / leaf).string();
 }
 
-class H5File {
- public:
-  explicit H5File(const std::string& path) {
-    id_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (id_ < 0) throw std::runtime_error("cannot create HDF5 file " + path);
-  }
-  ~H5File() {
-    if (id_ >= 0) H5Fclose(id_);
-  }
-  H5File(const H5File&) = delete;
-  H5File& operator=(const H5File&) = delete;
-  void close() {
-    if (id_ >= 0 && H5Fclose(id_) < 0) throw std::runtime_error("HDF5 close failed");
-    id_ = -1;
-  }
-  hid_t id() const { return id_; }
-
-  void group(const std::string& name) {
-    const hid_t g = H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (g < 0) throw std::runtime_error("HDF5: cannot create group " + name);
-    H5Gclose(g);
-  }
-  void dataset(const std::string& name, const double* data, std::initializer_list<hsize_t> dims,
-               const std::string& units) {
-    std::vector<hsize_t> d(dims);
-    const hid_t space = H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
-    const hid_t set =
-        H5Dcreate2(id_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (set < 0) {
-      H5Sclose(space);
-      throw std::runtime_error("HDF5: cannot create dataset " + name);
-    }
-    const herr_t st = H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-    if (!units.empty()) attribute(set, "units", units);
-    H5Dclose(set);
-    H5Sclose(space);
-    if (st < 0) throw std::runtime_error("HDF5: cannot write dataset " + name);
-  }
-  void vector(const std::string& name, const Eigen::VectorXd& v, const std::string& units) {
-    dataset(name, v.data(), {static_cast<hsize_t>(v.size())}, units);
-  }
-  void matrix(const std::string& name, const Eigen::MatrixXd& m, const std::string& units) {
-    const RowMajor r = m;
-    dataset(name, r.data(), {static_cast<hsize_t>(r.rows()), static_cast<hsize_t>(r.cols())},
-            units);
-  }
-  static void attribute(hid_t obj, const std::string& name, const std::string& value) {
-    const hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, std::max<std::size_t>(1, value.size()));
-    H5Tset_strpad(type, H5T_STR_NULLTERM);
-    const hid_t space = H5Screate(H5S_SCALAR);
-    const hid_t a = H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-    const herr_t st = a >= 0 ? H5Awrite(a, type, value.c_str()) : -1;
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-    if (st < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
-  }
-  static void attribute(hid_t obj, const std::string& name, double value) {
-    const hid_t space = H5Screate(H5S_SCALAR);
-    const hid_t a = H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-    const herr_t st = a >= 0 ? H5Awrite(a, H5T_NATIVE_DOUBLE, &value) : -1;
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    if (st < 0) throw std::runtime_error("HDF5: cannot write attribute " + name);
-  }
-
- private:
-  hid_t id_ = -1;
-};
-
 std::string num(double v) {
   if (std::isnan(v)) return "nan";
   char b[40];
@@ -111,55 +41,80 @@ std::string num(double v) {
   return b;
 }
 
+std::vector<double> values(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+// Row-major, as the rows x cols dataset stores it.
+std::vector<double> values(const Eigen::MatrixXd& m) {
+  const RowMajor r = m;
+  return std::vector<double>(r.data(), r.data() + r.size());
+}
+
+// closure.h5 keeps its ASCII, null-terminated strings (io::h5::Text::ascii).
+void write(io::h5::Group& g, const std::string& name, const Eigen::VectorXd& v,
+           const std::string& units) {
+  g.write(name, values(v));
+  g.set_attribute_of(name, "units", units, io::h5::Text::ascii);
+}
+void write(io::h5::Group& g, const std::string& name, const Eigen::MatrixXd& m,
+           const std::string& units) {
+  g.write(name, values(m), static_cast<std::size_t>(m.cols()));
+  g.set_attribute_of(name, "units", units, io::h5::Text::ascii);
+}
+
 void write_hdf5(const std::string& path, const Solution& s, const ClosureConfig& c,
                 const std::string& provenance) {
-  H5File f(path);
+  io::h5::Lock lock;
+  io::h5::File f = io::h5::File::create(path);
+  io::h5::Group& root = f.root();
   const Problem& p = c.problem;
   const Eigen::Index last = s.levels() - 1;
   const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(s.z.data(), s.levels());
-  f.vector("/z", z, "d_p (depth below the free surface)");
-  f.matrix("/x_centres", s.x_centres, "d_p");
-  f.matrix("/x_faces", s.x_faces, "d_p");
-  f.matrix("/sigma_zz", s.sigma_zz, "m_p g / d_p^2");
-  f.matrix("/sigma_xz", s.sigma_xz, "m_p g / d_p^2 (on x_faces)");
+  write(root, "z", z, "d_p (depth below the free surface)");
+  write(root, "x_centres", s.x_centres, "d_p");
+  write(root, "x_faces", s.x_faces, "d_p");
+  write(root, "sigma_zz", s.sigma_zz, "m_p g / d_p^2");
+  write(root, "sigma_xz", s.sigma_xz, "m_p g / d_p^2 (on x_faces)");
   Eigen::MatrixXd centres(s.levels(), s.sigma_zz.cols());
   for (Eigen::Index l = 0; l < s.levels(); ++l) centres.row(l) = s.sigma_xz_centres(l).transpose();
-  f.matrix("/sigma_xz_centres", centres, "m_p g / d_p^2");
-  f.vector("/area", s.area * s.azimuthal_factor, "d_p^2 (Cartesian: d_p per unit thickness)");
-  f.vector("/load", s.load, "m_p g (Cartesian: per unit thickness d_p)");
-  f.vector("/mean_sigma_zz", s.mean_sigma_zz, "m_p g / d_p^2");
-  f.vector("/wall_shear_left", s.wall_shear_left, "m_p g / d_p^2, carried weight positive");
-  f.vector("/wall_shear_right", s.wall_shear_right, "m_p g / d_p^2, carried weight positive");
-  f.group("/base");
-  f.vector("/base/x", s.x_centres.row(last).transpose(), "d_p");
-  f.vector("/base/sigma_zz", s.sigma_zz.row(last).transpose(), "m_p g / d_p^2");
-  f.vector("/base/sigma_xz", s.sigma_xz_centres(last), "m_p g / d_p^2");
-  const hid_t root = f.id();
-  H5File::attribute(root, "name", c.name);
-  H5File::attribute(root, "description", c.description);
-  H5File::attribute(root, "config", c.source_text);
-  H5File::attribute(root, "provenance", provenance);
-  H5File::attribute(root, "conventions", conventions);
-  H5File::attribute(
-      root, "scheme",
-      s.scheme + ", Scharfetter-Gummel fluxes, startup_steps " + std::to_string(p.startup_steps));
-  H5File::attribute(root, "coordinates",
-                    s.coordinates == Coordinates::axisymmetric ? "axisymmetric" : "cartesian");
-  H5File::attribute(root, "geometry", p.geometry.kind);
-  H5File::attribute(root, "drift", p.drift.description());
-  H5File::attribute(root, "diffusivity", p.diffusivity.description());
-  H5File::attribute(root, "rho_g", p.rho_g);
-  H5File::attribute(root, "depth", p.geometry.depth);
-  H5File::attribute(root, "radius", p.geometry.radius);
-  H5File::attribute(root, "lateral_cells", static_cast<double>(p.lateral_cells));
-  H5File::attribute(root, "depth_steps", static_cast<double>(p.depth_steps));
-  H5File::attribute(root, "weight", s.weight);
-  H5File::attribute(root, "initial_load", s.initial_load);
-  H5File::attribute(root, "base_load", s.base_load);
-  H5File::attribute(root, "wall_load_left", s.wall_load_left);
-  H5File::attribute(root, "wall_load_right", s.wall_load_right);
-  H5File::attribute(root, "balance_error", s.balance_error());
-  H5File::attribute(root, "min_sigma_zz", s.min_sigma_zz);
+  write(root, "sigma_xz_centres", centres, "m_p g / d_p^2");
+  write(root, "area", Eigen::VectorXd(s.area * s.azimuthal_factor),
+        "d_p^2 (Cartesian: d_p per unit thickness)");
+  write(root, "load", s.load, "m_p g (Cartesian: per unit thickness d_p)");
+  write(root, "mean_sigma_zz", s.mean_sigma_zz, "m_p g / d_p^2");
+  write(root, "wall_shear_left", s.wall_shear_left, "m_p g / d_p^2, carried weight positive");
+  write(root, "wall_shear_right", s.wall_shear_right, "m_p g / d_p^2, carried weight positive");
+  io::h5::Group base = root.create_group("base");
+  write(base, "x", Eigen::VectorXd(s.x_centres.row(last).transpose()), "d_p");
+  write(base, "sigma_zz", Eigen::VectorXd(s.sigma_zz.row(last).transpose()), "m_p g / d_p^2");
+  write(base, "sigma_xz", Eigen::VectorXd(s.sigma_xz_centres(last)), "m_p g / d_p^2");
+  const auto text = [&](const char* name, const std::string& value) {
+    root.set_attribute(name, value, io::h5::Text::ascii);
+  };
+  text("name", c.name);
+  text("description", c.description);
+  text("config", c.source_text);
+  text("provenance", provenance);
+  text("conventions", conventions);
+  text("scheme",
+       s.scheme + ", Scharfetter-Gummel fluxes, startup_steps " + std::to_string(p.startup_steps));
+  text("coordinates", s.coordinates == Coordinates::axisymmetric ? "axisymmetric" : "cartesian");
+  text("geometry", p.geometry.kind);
+  text("drift", p.drift.description());
+  text("diffusivity", p.diffusivity.description());
+  root.set_attribute("rho_g", p.rho_g);
+  root.set_attribute("depth", p.geometry.depth);
+  root.set_attribute("radius", p.geometry.radius);
+  root.set_attribute("lateral_cells", static_cast<double>(p.lateral_cells));
+  root.set_attribute("depth_steps", static_cast<double>(p.depth_steps));
+  root.set_attribute("weight", s.weight);
+  root.set_attribute("initial_load", s.initial_load);
+  root.set_attribute("base_load", s.base_load);
+  root.set_attribute("wall_load_left", s.wall_load_left);
+  root.set_attribute("wall_load_right", s.wall_load_right);
+  root.set_attribute("balance_error", s.balance_error());
+  root.set_attribute("min_sigma_zz", s.min_sigma_zz);
   f.close();
 }
 
@@ -172,18 +127,6 @@ void write_file(const std::string& path, const std::string& text) {
 }
 
 }  // namespace
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = temp_name(path);
-  try {
-    write_file(tmp, text);
-    fs::rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-}
 
 std::vector<std::string> write_outputs(const Solution& s, const ClosureConfig& c,
                                        const std::string& directory,

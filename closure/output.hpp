@@ -1,5 +1,5 @@
 #pragma once
-// Writes a closure solution as HDF5 (C API) and CSV (docs/CLOSURE.md lists the datasets).
+// Writes a closure solution as HDF5 (io::h5) and CSV (docs/CLOSURE.md lists the datasets).
 // Every file is written to a temporary name in the target folder and renamed only when all
 // of them are complete, so a failure leaves no partial output.
 #include <string>
@@ -14,8 +14,5 @@ namespace forceline::closure {
 // Returns the paths written.
 std::vector<std::string> write_outputs(const Solution& solution, const ClosureConfig& config,
                                        const std::string& directory, const std::string& provenance);
-
-// Writes text to path through a temporary file and a rename (used by the comparison report).
-void write_text_atomically(const std::string& path, const std::string& text);
 
 }  // namespace forceline::closure

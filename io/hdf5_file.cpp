@@ -10,6 +10,7 @@
 #include <cstring>
 #include <mutex>
 #include <type_traits>
+#include <utility>
 
 namespace forceline::io::h5 {
 
@@ -354,32 +355,14 @@ Handle::~Handle() {
 void Handle::reset() {
   if (id_ >= 0) {
     quiet();
-    // H5Oclose closes groups, datasets and named types; the others by their own call
-    switch (H5Iget_type(id_)) {
-      case H5I_FILE:
-        H5Fclose(id_);
-        break;
-      case H5I_GROUP:
-        H5Gclose(id_);
-        break;
-      case H5I_DATASET:
-        H5Dclose(id_);
-        break;
-      case H5I_DATASPACE:
-        H5Sclose(id_);
-        break;
-      case H5I_DATATYPE:
-        H5Tclose(id_);
-        break;
-      case H5I_GENPROP_LST:
-        H5Pclose(id_);
-        break;
-      case H5I_ATTR:
-        H5Aclose(id_);
-        break;
-      default:
-        break;
-    }
+    // each kind of identifier by its own close call
+    static const std::pair<H5I_type_t, herr_t (*)(hid_t)> closers[] = {
+        {H5I_FILE, H5Fclose},      {H5I_GROUP, H5Gclose},    {H5I_DATASET, H5Dclose},
+        {H5I_DATASPACE, H5Sclose}, {H5I_DATATYPE, H5Tclose}, {H5I_GENPROP_LST, H5Pclose},
+        {H5I_ATTR, H5Aclose}};
+    const H5I_type_t type = H5Iget_type(id_);
+    for (const auto& [t, close_id] : closers)
+      if (t == type) close_id(id_);
     H5Eclear2(H5E_DEFAULT);
   }
   id_ = -1;

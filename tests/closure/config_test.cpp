@@ -27,7 +27,7 @@ const std::string base_json = R"({
 std::string error_of(const std::string& text) {
   try {
     parse_config(text, "/some/dir/closure.json");
-  } catch (const ConfigError& e) {
+  } catch (const forceline::io::ConfigError& e) {
     return e.what();
   }
   return "";
@@ -47,9 +47,10 @@ TEST_CASE("config: a valid file builds the problem") {
 TEST_CASE("config: rejections name the file and the key path") {
   CHECK(error_of(R"({"geometry": {"kind": "silo", "coordinates": "cartesian", "half_width": 10,
     "height": 50}, "drift": {"preset": "bumpy_silo", "a": 1}, "rho_g": 1})") ==
-        "closure.json: /drift/a: unknown key");
+        "closure.json: /drift/a: unknown key (misspelt?)");
   CHECK(error_of(R"({"geometry": {"kind": "silo", "coordinates": "cartesian", "half_width": 10,
-    "height": 50}, "drift": 0.1, "rho_g": "heavy"})") == "closure.json: /rho_g: expected a number");
+    "height": 50}, "drift": 0.1, "rho_g": "heavy"})") ==
+        "closure.json: /rho_g: expected a number, got string");
   CHECK(error_of(R"({"geometry": {"kind": "silo", "coordinates": "cartesian", "half_width": -1,
     "height": 50}, "drift": 0.1, "rho_g": 1})")
             .rfind("closure.json: /geometry/half_width: out of range", 0) == 0);
@@ -59,7 +60,7 @@ TEST_CASE("config: rejections name the file and the key path") {
   CHECK(error_of(R"({"geometry": {"kind": "tower"}, "drift": 0.1, "rho_g": 1})")
             .rfind("closure.json: /geometry/kind: 'tower' is not one of", 0) == 0);
   CHECK(error_of(base_json.substr(0, base_json.size() - 1) + R"(, "extra": 1})") ==
-        "closure.json: /extra: unknown key");
+        "closure.json: /extra: unknown key (misspelt?)");
   CHECK(
       error_of(R"({"geometry": {"kind": "silo", "coordinates": "cartesian", "half_width": 10,
     "height": 50}, "drift": {"expression": "0.1 * q"}, "rho_g": 1})")
@@ -71,11 +72,11 @@ TEST_CASE("config: rejections name the file and the key path") {
             .rfind("closure.json: /drift/table: table: values has 3 entries", 0) == 0);
   CHECK(error_of(R"({"geometry": {"kind": "silo", "coordinates": "cartesian", "half_width": 10,
     "height": 50}, "drift": 0.1, "rho_g": 1, "grid": {"lateral_cells": 2.5}})") ==
-        "closure.json: /grid/lateral_cells: expected an integer");
+        "closure.json: /grid/lateral_cells: expected an integer, got number");
   CHECK(error_of(R"({"geometry": {"kind": "pile", "radius": 90, "angle_of_repose_deg": 20},
     "drift": 0.1, "rho_g": 1, "top_load": 3})")
             .rfind("closure.json: /top_load:", 0) == 0);
-  CHECK(error_of("{not json").rfind("closure.json: not valid JSON", 0) == 0);
+  CHECK(error_of("{not json").rfind("closure.json:1:3: JSON syntax error", 0) == 0);
   CHECK(error_of(R"({"geometry": {"kind": "pile", "surface": {"x": [0, 1, 2], "h": [3, 3, 1]}},
     "drift": 0.1, "rho_g": 1})")
             .find("strictly decreasing") != std::string::npos);

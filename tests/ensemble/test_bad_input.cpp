@@ -279,13 +279,13 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
       {"closure",
        "a syntax error",
        [](const std::string& d) { return closure_bad(d, "{\"geometry\": {,}}"); },
-       {"bad.json: not valid JSON", "line 1"}},
+       {"bad.json:1:15: JSON syntax error", "line 1"}},
       {"closure",
        "NaN is not JSON",
        [](const std::string& d) {
          return closure_bad(d, edit_text(kClosure, "\"rho_g\": 1.0", "\"rho_g\": NaN"));
        },
-       {"bad.json: not valid JSON"}},
+       {"bad.json:5:12: JSON syntax error"}},
       {"closure",
        "nesting 20000 levels deep",
        [](const std::string& d) {
