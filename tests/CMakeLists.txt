@@ -16,6 +16,7 @@ function(forceline_test_suite name folder)
 endfunction()
 
 forceline_test_suite(test_core core forceline::core)
+forceline_test_suite(test_io io forceline::io)
 forceline_test_suite(test_closure closure forceline::closure)
 # the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 # and counts the HDF5 objects left open after each damaged input (libhdf5 directly)
