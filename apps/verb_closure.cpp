@@ -12,8 +12,8 @@
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/state_file.hpp"
+#include "pipeline/observations.hpp"
 #include "verbs.hpp"
-
 
 namespace forceline::apps {
 
@@ -57,7 +57,7 @@ int verb_closure(const Args& args) {
   // Everything that can be rejected is read and checked before any output is written.
   const closure::ClosureConfig cfg = closure::load_config(config_path);
   std::vector<closure::Observation> observed;
-  if (!compare_path.empty()) observed = closure::read_observations(compare_path);
+  if (!compare_path.empty()) observed = pipeline::read_observations(compare_path);
 
   // a field that is valid JSON but not finite (or D < 0) somewhere: named with the file
   const closure::Solution s = [&] {

@@ -1,12 +1,17 @@
 // forceline pipeline EXPERIMENT.json --out DIR: run -> analyse -> fit -> closure -> figures
 // -> summary, each stage skipped when its inputs are unchanged. Thin: parses the options.
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
 #include "apps/cli.hpp"
-#include "apps/pipeline.hpp"
 #include "apps/verbs.hpp"
+#include "pipeline/pipeline.hpp"
+
+#ifndef FORCELINE_SOURCE_DIR
+#define FORCELINE_SOURCE_DIR "."
+#endif
 
 namespace forceline::apps {
 
@@ -49,7 +54,7 @@ Exit status: 0 done; 3 some realisations were not static or not finished (left o
 }  // namespace
 
 int verb_pipeline(const Args& args) {
-  PipelineOptions o;
+  pipeline::PipelineOptions o;
   ArgCursor c(args, "pipeline");
   while (c.next()) {
     if (c.help()) {
@@ -97,8 +102,11 @@ int verb_pipeline(const Args& args) {
   }
   if (o.experiment.empty()) throw c.missing("EXPERIMENT.json");
   if (o.out.empty()) throw c.missing("--out DIR");
+  // plot_pipeline.py: FORCELINE_SCRIPTS, else the source tree's scripts/
+  const char* scripts = std::getenv("FORCELINE_SCRIPTS");
+  o.scripts_dir = scripts ? scripts : std::string(FORCELINE_SOURCE_DIR) + "/scripts";
   o.stop = install_interrupt_handler();
-  const int code = run_pipeline(o);
+  const int code = pipeline::run_pipeline(o);
   if (interrupt_signal() != 0) return 128 + interrupt_signal();
   return code;
 }

@@ -1,7 +1,5 @@
 #include "closure/comparison.hpp"
 
-#include <hdf5.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -73,59 +71,6 @@ std::vector<Observation> read_csv(const std::string& path) {
   return out;
 }
 
-std::vector<double> read_1d(hid_t file, const std::string& name, const std::string& path) {
-  const hid_t set = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
-  if (set < 0) throw std::runtime_error(path + ": cannot open dataset " + name);
-  const hid_t space = H5Dget_space(set);
-  const int rank = H5Sget_simple_extent_ndims(space);
-  hsize_t dims[2] = {0, 0};
-  H5Sget_simple_extent_dims(space, dims, nullptr);
-  std::vector<double> v;
-  herr_t st = -1;
-  if (rank == 1) {
-    v.resize(dims[0]);
-    st = v.empty() ? 0 : H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  }
-  H5Sclose(space);
-  H5Dclose(set);
-  if (rank != 1) throw std::runtime_error(path + ": " + name + " must be 1-D");
-  if (st < 0) throw std::runtime_error(path + ": cannot read " + name);
-  return v;
-}
-
-std::vector<Observation> read_hdf5(const std::string& path) {
-  H5E_auto2_t func;
-  void* data;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // our messages, not HDF5's stack dumps
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  std::vector<Observation> out;
-  try {
-    if (f < 0) throw std::runtime_error(path + ": cannot open as HDF5");
-    for (const std::string& q : comparison_quantities()) {
-      if (H5Lexists(f, q.c_str(), H5P_DEFAULT) <= 0) continue;
-      Observation o;
-      o.quantity = q;
-      o.coordinate = read_1d(f, q + "/coordinate", path);
-      o.value = read_1d(f, q + "/value", path);
-      if (H5Lexists(f, (q + "/stderr").c_str(), H5P_DEFAULT) > 0)
-        o.standard_error = read_1d(f, q + "/stderr", path);
-      if (o.value.size() != o.coordinate.size() ||
-          (!o.standard_error.empty() && o.standard_error.size() != o.value.size()))
-        throw std::runtime_error(path + ": " + q + ": coordinate, value and stderr lengths differ");
-      out.push_back(std::move(o));
-    }
-  } catch (...) {
-    if (f >= 0) H5Fclose(f);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
-    throw;
-  }
-  H5Fclose(f);
-  H5Eset_auto2(H5E_DEFAULT, func, data);
-  if (out.empty()) throw std::runtime_error(path + ": no comparison groups (see docs/CLOSURE.md)");
-  return out;
-}
-
 // Linear interpolation of y(x) at t (x increasing); NaN outside [lo, hi]; constant beyond
 // the first/last node inside [lo, hi].
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double t, double lo,
@@ -147,10 +92,7 @@ const std::vector<std::string>& comparison_quantities() {
   return q;
 }
 
-std::vector<Observation> read_observations(const std::string& path) {
-  const bool csv = path.size() >= 4 && path.substr(path.size() - 4) == ".csv";
-  return csv ? read_csv(path) : read_hdf5(path);
-}
+std::vector<Observation> read_observations(const std::string& path) { return read_csv(path); }
 
 std::vector<ComparisonRow> compare(const Solution& s, double depth,
                                    const std::vector<Observation>& observations) {

@@ -8,9 +8,10 @@
 //   wall_shear (right/outer wall), wall_shear_left, mean_sigma_zz
 //                                  height above the base (d_p, the DEM's z up); the model's
 //                                  depth is H - height
-// Files: CSV with the header quantity,coordinate,value,stderr (stderr may be empty or 0), or
-// HDF5 with one group per quantity holding 1-D datasets coordinate, value and, optionally,
-// stderr (docs/CLOSURE.md).
+// Files: CSV with the header quantity,coordinate,value,stderr (stderr may be empty or 0).
+// HDF5 files (one group per quantity holding 1-D datasets coordinate, value and, optionally,
+// stderr; docs/CLOSURE.md) are read by the reducers, who own that layout
+// (ensemble/reducers/analysis_file.hpp): closure reads no HDF5 of theirs.
 #include <string>
 #include <vector>
 
@@ -38,7 +39,7 @@ struct ComparisonRow {
 };
 
 const std::vector<std::string>& comparison_quantities();
-// By extension: .csv, else HDF5. Throws std::runtime_error naming the file and what is wrong.
+// The CSV layout. Throws std::runtime_error naming the file and what is wrong.
 std::vector<Observation> read_observations(const std::string& path);
 std::vector<ComparisonRow> compare(const Solution& solution, double depth,
                                    const std::vector<Observation>& observations);

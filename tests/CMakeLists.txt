@@ -20,6 +20,9 @@ forceline_test_suite(test_closure closure forceline::closure)
 # the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 # and counts the HDF5 objects left open after each damaged input (libhdf5 directly)
 forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure hdf5::hdf5)
+# the pipeline's stages in-process, on synthetic analyses (tests/ensemble/test_pipeline.cpp
+# runs the binary)
+forceline_test_suite(test_pipeline pipeline forceline::pipeline hdf5::hdf5)
 # a ctest entry whose name matches no test case fails (tests/doctest_main.cpp) rather than
 # passing with nothing run; the message is printed only on that failure
 if(TARGET test_core)

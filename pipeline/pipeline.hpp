@@ -2,15 +2,18 @@
 // `forceline pipeline`: one experiment from JSON to figures. Stages, each skipped when its
 // inputs have not changed since it last ran (a fingerprint of its inputs is kept in
 // DIR/pipeline.json):
-//   run       the ensemble (resumable; finished realisations are never redone)
+//   run       the ensemble (resumable; finished realisations are never redone)  run_stage.hpp
 //   analyse   DIR/analysis.h5 (force lines from normal forces, random walks, tractions,
-//             drift, diffusivity) and DIR/analysis_total.h5 (force lines from total forces)
+//             drift, diffusivity) and DIR/analysis_total.h5 (force lines from total
+//             forces)                                                          analyse_stage.hpp
 //   surface   the ensemble-mean free surface and the weight density the closure uses
+//                                                                              surface_stage.hpp
 //   fit       the drift profile fitted to the geometry's form of the paper (eqs. 2.7-2.9)
+//                                                                                  fit_stage.hpp
 //   closure   DIR/closure/closure.json built from the measured surface, fit and D, solved,
-//             and compared with the DEM and the random-walk tractions
-//   figures   DIR/figures/*.png (scripts/plot_pipeline.py, Debian's python3-matplotlib)
-//   summary   DIR/summary.md and DIR/pipeline_summary.json
+//             and compared with the DEM and the random-walk tractions        closure_stage.hpp
+//   figures   DIR/figures/*.png (scripts/plot_pipeline.py)                   figures_stage.hpp
+//   summary   DIR/summary.md and DIR/pipeline_summary.json                   summary_stage.hpp
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -18,9 +21,10 @@
 #include <optional>
 #include <string>
 
+#include "ensemble/experiment.hpp"
 #include "ensemble/reducers/analysis.hpp"
 
-namespace forceline::apps {
+namespace forceline::pipeline {
 
 struct PipelineOptions {
   std::string experiment;  // EXPERIMENT.json
@@ -30,7 +34,7 @@ struct PipelineOptions {
   ensemble::reducers::AnalysisOptions analysis;
   std::string drift_form;   // empty: from the geometry (see drift_form_for)
   double wall_alpha = NAN;  // the closure's alpha at silo walls; NaN: from the walls and
-                            // the fitted drift (pipeline.cpp)
+                            // the fitted drift (wall_condition_for)
   bool figures = true;      // run the plotting script
   bool run = true;          // false (--no-run): analyse the finished realisations, run none
   std::optional<double> max_time;  // `forceline run --max-time` for the run stage
@@ -38,13 +42,17 @@ struct PipelineOptions {
   // the drift is fitted on the profile's bins with lo <= x <= hi only (distance from the
   // axis or centre line; --drift-range LO:HI); unset: every bin
   std::optional<std::array<double, 2>> drift_range;
-  std::string scripts_dir;  // where plot_pipeline.py is; empty: FORCELINE_SCRIPTS or the source tree
+  std::string scripts_dir;  // where plot_pipeline.py is (the caller's default)
   const std::atomic<bool>* stop = nullptr;
 };
 
+// The drift form the options choose for the experiment; throws std::invalid_argument for a
+// form, or a --drift-range, that does not apply.
+std::string checked_drift_form(const PipelineOptions& o, const ensemble::Experiment& e);
+
 // Returns the exit code: 0 done; 3 some realisations were not static or (--no-run) not
 // finished (analysed without them); 4 the figures could not be made (everything else done); 1
-// failures; 128 + signal when interrupted.
+// failures; 130 when interrupted.
 int run_pipeline(const PipelineOptions& options);
 
-}  // namespace forceline::apps
+}  // namespace forceline::pipeline
