@@ -2,6 +2,7 @@
 // The closure stage: the closure (eqs. 2.4-2.6) built from the measured surface, the fitted
 // drift, D and the walls' alpha, solved, its outputs rewritten in DIR/closure/ only when its
 // configuration changed, and compared with the DEM's tractions, as are the random walks'.
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
