@@ -134,7 +134,8 @@ std::string sci(double x) {
 // ---- what the geometry is -----------------------------------------------------------------
 
 bool axisymmetric(const ensemble::Experiment& e) {
-  return (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
+  return (e.geometry == ensemble::Geometry::pile && !e.planar) ||
+         e.geometry == ensemble::Geometry::cylindrical_silo;
 }
 
 // A cylindrical silo's own wall: the cylinder without a lower end (a lifted tube has one).
@@ -173,9 +174,10 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 
 // The paper's form of the drift for each geometry (eqs. 2.7-2.9).
 std::string drift_form_for(const ensemble::Experiment& e) {
-  if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
-  if (e.geometry == "cylindrical_silo") return "exponential";
-  if (e.geometry == "silo") return smooth_side_walls(e) ? "linear" : "sinh";
+  if (e.geometry == ensemble::Geometry::pile)
+    return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
+  if (e.geometry == ensemble::Geometry::cylindrical_silo) return "exponential";
+  if (e.geometry == ensemble::Geometry::silo) return smooth_side_walls(e) ? "linear" : "sinh";
   return "linear";
 }
 
@@ -211,7 +213,7 @@ struct WallCondition {
 WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& fit,
                                  double override_alpha) {
   WallCondition w;
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     w.reason = "a pile: no side walls";
     return w;
   }
@@ -221,7 +223,7 @@ WallCondition wall_condition_for(const ensemble::Experiment& e, const DriftFit& 
     return w;
   }
   bool frictionless = false;
-  if (e.geometry == "cylindrical_silo") {
+  if (e.geometry == ensemble::Geometry::cylindrical_silo) {
     const auto* c = outer_cylinder(e);
     frictionless = c && c->mu == 0.0;
   } else {
@@ -323,9 +325,10 @@ SurfaceResult measure_surface(const ensemble::Experiment& e, const std::vector<s
       s.height.push_back(b.first / n);
     }
   if (s.coord.size() < 2) throw std::runtime_error("free surface: fewer than 2 bins shared by every state");
-  if (e.geometry == "pile" || e.geometry == "cylindrical_silo") {
+  if (e.geometry == ensemble::Geometry::pile ||
+      e.geometry == ensemble::Geometry::cylindrical_silo) {
     std::vector<double> x, h;
-    closure_surface(s, R, e.geometry == "pile", x, h);
+    closure_surface(s, R, e.geometry == ensemble::Geometry::pile, x, h);
     s.volume = volume_under(x, h, axisym);
     if (e.planar) s.volume *= 1.0;  // per unit thickness d_p
   } else {
@@ -374,13 +377,13 @@ json closure_json(const ensemble::Experiment& e, const SurfaceResult& s, const D
                   double D, double wall_alpha) {
   const double R = lateral_extent(e);
   json geo;
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     std::vector<double> x, h;
     closure_surface(s, R, true, x, h);
     geo = {{"kind", "pile"},
            {"coordinates", e.planar ? "cartesian" : "axisymmetric"},
            {"surface", {{"x", x}, {"h", h}}}};
-  } else if (e.geometry == "cylindrical_silo") {
+  } else if (e.geometry == ensemble::Geometry::cylindrical_silo) {
     std::vector<double> x, h;
     closure_surface(s, R, false, x, h);
     geo = {{"kind", "inward_silo"}, {"surface", {{"x", x}, {"h", h}}}, {"wall_alpha", wall_alpha}};
@@ -495,7 +498,7 @@ int run_pipeline(const PipelineOptions& o) {
     if (std::find(known.begin(), known.end(), form) == known.end())
       throw std::invalid_argument("--drift-form: expected one of " +
                                   ensemble::reducers::drift_forms_text() + ", got '" + form + "'");
-    if (form == "cubic" && e.geometry != "pile")
+    if (form == "cubic" && e.geometry != ensemble::Geometry::pile)
       throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
     if (o.drift_range && form == "cubic")
       throw std::invalid_argument(
@@ -642,7 +645,7 @@ int run_pipeline(const PipelineOptions& o) {
   const double R = lateral_extent(e);
   std::vector<DriftFit> fits;
   std::vector<std::string> all_forms = ensemble::reducers::profile_forms(axisym);
-  if (e.geometry == "pile") all_forms.push_back("cubic");
+  if (e.geometry == ensemble::Geometry::pile) all_forms.push_back("cubic");
   if (std::find(all_forms.begin(), all_forms.end(), form) == all_forms.end()) all_forms.push_back(form);
   DriftFit chosen;
   bool have_fit = false;
@@ -744,7 +747,7 @@ int run_pipeline(const PipelineOptions& o) {
   fs::create_directories(cdir);
   const std::string closure_cfg_path = (cdir / "closure.json").string();
   const WallCondition wall = wall_condition_for(e, chosen, o.wall_alpha);
-  if (e.geometry != "pile")
+  if (e.geometry != ensemble::Geometry::pile)
     std::printf("pipeline: [fit] closure wall condition alpha = %g: %s\n", wall.alpha,
                 wall.reason.c_str());
   const json cj = closure_json(e, surf, chosen, D_closure, wall.alpha);
@@ -864,7 +867,7 @@ int run_pipeline(const PipelineOptions& o) {
     if (std::isfinite(w)) wall_total += w;
 
   json pj = {{"experiment", e.name},
-             {"geometry", e.geometry},
+             {"geometry", ensemble::to_string(e.geometry)},
              {"dimension", e.planar ? 2 : 3},
              {"scale", e.scale},
              {"realisations_analysed", states.size()},
@@ -892,7 +895,7 @@ int run_pipeline(const PipelineOptions& o) {
              {"closure_weight_balance", sol.balance_error()},
              {"realisation_wall_seconds", wall_total},
              {"figures", figures}};
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     pj["angle_of_repose"] = {mean_se(angle).first, mean_se(angle).second};
     pj["pile_kind"] = funnel_pile(e) ? "funnel" : "rained";
   } else {
@@ -903,10 +906,11 @@ int run_pipeline(const PipelineOptions& o) {
 
   std::ostringstream md;
   md << "# " << e.name << ": forceline pipeline summary\n\n";
-  md << "Experiment `" << o.experiment << "` (" << e.geometry << ", " << (e.planar ? "2-D" : "3-D")
-     << ", geometric scale " << fixed(e.scale, 4) << " of the paper's case); "
-     << ensemble::code_version() << ". Units: d_p, m_p g, stresses m_p g / d_p^2"
-     << (e.planar ? " per unit thickness d_p" : "") << ".\n\n";
+  md << "Experiment `" << o.experiment << "` (" << ensemble::to_string(e.geometry) << ", "
+     << (e.planar ? "2-D" : "3-D") << ", geometric scale " << fixed(e.scale, 4)
+     << " of the paper's case); " << ensemble::code_version()
+     << ". Units: d_p, m_p g, stresses m_p g / d_p^2" << (e.planar ? " per unit thickness d_p" : "")
+     << ".\n\n";
   md << "| quantity | value |\n|---|---|\n";
   {
     // one parenthesis naming whatever was left out
@@ -927,7 +931,7 @@ int run_pipeline(const PipelineOptions& o) {
   md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(phi), 4) << " |\n";
   md << "| coordination number | " << pm(mean_se(z)) << " |\n";
   md << "| coordination without rattlers | " << pm(mean_se(zr)) << " |\n";
-  if (e.geometry == "pile")
+  if (e.geometry == ensemble::Geometry::pile)
     md << "| angle of repose (deg), " << (funnel_pile(e) ? "funnel" : "rained") << " pile | "
        << pm(mean_se(angle), 2) << " (paper, R = 90: " << (funnel_pile(e) ? "19.9" : "17.3")
        << ") |\n";
@@ -938,7 +942,7 @@ int run_pipeline(const PipelineOptions& o) {
      << sci(chosen.rms) << ", " << chosen.points << " points"
      << (o.drift_range ? " with " + range_text + " (--drift-range)" : "") << ")"
      << (bound_note.empty() ? "" : "; warning: " + bound_note) << " |\n";
-  if (e.geometry != "pile")
+  if (e.geometry != ensemble::Geometry::pile)
     md << "| closure wall condition (eq. 2.6) | alpha = " << wall.alpha << ": " << wall.reason
        << " |\n";
   md << "| diffusivity D_x | " << fixed(D, 3) << " d_p" << (D_closure != D ? " (closure used 1.41)" : "")

@@ -13,6 +13,7 @@
 #include "core/lammps_dump.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/measures.hpp"
+#include "ensemble/realisation_runner.hpp"
 
 namespace forceline::apps {
 

@@ -22,6 +22,7 @@
 
 #include "ensemble/json_reader.hpp"
 #include "ensemble/measures.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
 
 namespace forceline::ensemble {

@@ -104,7 +104,7 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
   PackingReport r;
   r.mobile = sim.mobile_count();
   r.frozen = p.size() - r.mobile;
-  const bool axisym = e.geometry == "pile" && !e.planar;
+  const bool axisym = e.geometry == Geometry::pile && !e.planar;
   double extent = 0;  // over every particle, frozen base included
   for (std::size_t i = 0; i < p.size(); ++i)
     extent = std::max(extent, axisym ? std::hypot(p.x[i] - e.axis_x, p.y[i] - e.axis_y)
@@ -136,7 +136,7 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
                            r.probe_z1, slab)
           : std::numeric_limits<double>::quiet_NaN();
   r.coordination = coordination(sim);
-  r.has_angle = e.geometry == "pile";
+  r.has_angle = e.geometry == Geometry::pile;
   if (r.has_angle) r.angle_of_repose = angle_of_repose(r.surface, r.R);
   return r;
 }

@@ -17,6 +17,7 @@
 #include "core/simulation.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/hdf5_file.hpp"
+#include "ensemble/realisation_runner.hpp"
 
 namespace forceline::ensemble {
 

@@ -19,7 +19,8 @@ namespace {
 // The grid depends on the experiment only, so that every shard of an ensemble bins alike.
 BinGrid make_grid(const Experiment& e, double bin) {
   BinGrid g;
-  g.axisymmetric = (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
+  g.axisymmetric =
+      (e.geometry == Geometry::pile && !e.planar) || e.geometry == Geometry::cylindrical_silo;
   g.axis_x = e.axis_x;
   g.axis_y = e.axis_y;
   g.dc = bin;
@@ -110,7 +111,7 @@ AnalysisResult analyse_states(const Experiment& e, const std::vector<std::string
   const BinGrid grid = make_grid(e, opt.bin);
   AnalysisResult r(grid, e, opt.network.line_force);
   r.planar = e.planar;
-  r.pile = e.geometry == "pile";
+  r.pile = e.geometry == Geometry::pile;
   const double span = grid.axisymmetric ? grid.c0 + grid.nc * grid.dc : -grid.c0;
   r.surface.bin = opt.surface_bin;
   const auto n_surface = static_cast<std::size_t>(std::ceil(span / opt.surface_bin));

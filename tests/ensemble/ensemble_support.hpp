@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ensemble/ensemble_runner.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
 
 namespace forceline::test {

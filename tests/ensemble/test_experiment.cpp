@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "ensemble/experiment.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
 
@@ -64,6 +65,24 @@ TEST_CASE("every shipped example experiment loads") {
   CHECK(n >= 19);  // 18 in examples/, slot_silo and the two R = 10 piles in examples/lammps/
 }
 
+TEST_CASE("a geometry reads as the enum it names and prints as the JSON spells it") {
+  for (const auto& name : ensemble::geometry_names()) {
+    CAPTURE(name);
+    const auto g = ensemble::parse_geometry(name);
+    REQUIRE(g);
+    CHECK(ensemble::to_string(*g) == name);
+    json j = tiny_pile();
+    j["geometry"] = name;
+    CHECK(ensemble::read_experiment(j, "pile.json").geometry == *g);
+  }
+  CHECK(ensemble::geometry_names() ==
+        std::vector<std::string>{"pile", "silo", "cylindrical_silo", "bed"});
+  CHECK_FALSE(ensemble::parse_geometry("tower"));
+  json j = tiny_pile();
+  j.erase("geometry");  // the default
+  CHECK(ensemble::read_experiment(j, "pile.json").geometry == ensemble::Geometry::bed);
+}
+
 TEST_CASE("malformed experiments are rejected with file and key path") {
   struct Case {
     const char* what;
@@ -77,6 +96,8 @@ TEST_CASE("malformed experiments are rejected with file and key path") {
       {"wrong type", [](json& j) { j["seed"] = "one"; }, "/seed: expected an integer, got string"},
       {"negative seed", [](json& j) { j["seed"] = -4; }, "/seed: must be >= 0"},
       {"dimension 4", [](json& j) { j["dimension"] = 4; }, "/dimension: must be 2 or 3"},
+      {"unknown geometry", [](json& j) { j["geometry"] = "tower"; },
+       "exp.json: /geometry: 'tower' is not one of: pile, silo, cylindrical_silo, bed"},
       {"negative diameter",
        [](json& j) {
          j["deposition"]["diameter"] = {-0.8, 1.2};

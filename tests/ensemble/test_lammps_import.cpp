@@ -19,6 +19,7 @@
 #include "core/shear_history.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/lammps_import.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "ensemble_support.hpp"
 
@@ -370,7 +371,7 @@ TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of 
 TEST_CASE("import-lammps: the documented LAMMPS example's experiment and input read") {
   const std::string dir = std::string(FORCELINE_SOURCE_DIR) + "/examples/lammps/";
   const auto e = ensemble::read_experiment(dir + "slot_silo.json");
-  CHECK(e.geometry == "silo");
+  CHECK(e.geometry == ensemble::Geometry::silo);
   const auto s = ensemble::read_lammps_script(dir + "in.slot_silo");
   CHECK(s.freeze_group == "bumpy");
   REQUIRE(s.gravity);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "ensemble/experiment.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/reducers/drift.hpp"
 #include "ensemble/reducers/fields.hpp"
 

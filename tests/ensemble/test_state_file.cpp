@@ -9,6 +9,7 @@
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/hdf5_file.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
 
