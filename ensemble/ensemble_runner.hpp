@@ -10,14 +10,13 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "ensemble/ensemble_report.hpp"
 #include "ensemble/experiment.hpp"
+#include "ensemble/realisation_folder.hpp"
 
 namespace forceline::ensemble {
 
@@ -50,26 +49,8 @@ struct EnsembleOptions {
   const std::atomic<bool>* stop = nullptr;  // set (SIGINT/SIGTERM): checkpoint and return
 };
 
-struct RealisationOutcome {
-  std::int64_t index = 0;
-  enum class Status { done, skipped, failed, interrupted, not_static } status = Status::done;
-  std::string message;
-};
-
-struct EnsembleReport {
-  std::vector<RealisationOutcome> outcomes;  // the shard's realisations, in index order
-  std::string summary_path;
-  int done = 0, skipped = 0, failed = 0, interrupted = 0, not_static = 0;
-  bool ok() const { return failed == 0 && interrupted == 0; }
-};
-
 // Realisations of shard K of N (1-based K), in index order: k = K-1, K-1+N, ...
 std::vector<std::int64_t> shard_realisations(std::int64_t n, int shard, int shards);
-
-// DIR/realisation_00007
-std::string realisation_dir(const std::string& out, std::int64_t k);
-// k of a folder named realisation_KKKKK (digits only, at most 15), else -1.
-std::int64_t realisation_index(const std::string& name);
 
 struct PreparedEnsemble {
   Experiment experiment;  // with model.threads = threads per realisation
@@ -82,19 +63,6 @@ struct PreparedEnsemble {
 // fixed once set; rewritten under a lock). run_ensemble starts with it; `forceline slurm`
 // calls it before any job is queued.
 PreparedEnsemble prepare_ensemble(const EnsembleOptions& options);
-
-// The run summary (summary.json, docs/FORMATS.md) of the realisations in `outcomes`, built
-// from their state files in `dir`; `shard`/`shards` are recorded as given.
-nlohmann::json ensemble_summary(const Experiment& e, const std::string& dir, std::int64_t n,
-                                int shard, int shards,
-                                const std::vector<RealisationOutcome>& outcomes, double run_wall);
-
-// Realisations 0 .. n-1 as `dir` holds them: done or not static from each state.h5's
-// header; where there is none, failed with the message `failures` has for it, else
-// interrupted with `missing` as its message (not finished: never run, running, or stopped).
-std::vector<RealisationOutcome> outcomes_on_disk(const std::string& dir, std::int64_t n,
-                                                 const std::map<std::int64_t, std::string>& failures,
-                                                 const std::string& missing);
 
 // The ensemble as DIR holds it, nothing run: DIR/summary.json rewritten from the finished
 // realisations' states (the unfinished ones counted as interrupted), so that an ensemble
