@@ -16,6 +16,7 @@
 #include "core/deposition.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/experiment.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble {

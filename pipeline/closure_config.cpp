@@ -11,12 +11,12 @@ closure::Geometry closure_geometry(const ensemble::Experiment& e, const SurfaceR
                                    double wall_alpha) {
   using closure::Coordinates;
   const double R = lateral_extent(e);
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     const SurfaceLine l = closure_surface(s, R, true);
     return closure::Geometry::surface_pile(
         e.planar ? Coordinates::cartesian : Coordinates::axisymmetric, l.x, l.h);
   }
-  if (e.geometry == "cylindrical_silo") {
+  if (e.geometry == ensemble::Geometry::cylindrical_silo) {
     const SurfaceLine l = closure_surface(s, R, false);
     return closure::Geometry::surface_inward_silo(l.x, l.h, wall_alpha);
   }

@@ -62,7 +62,7 @@ ClosureResult closure_stage(const ClosureInputs& in, Stamps& stamps) {
   const std::string cfg_path = (cdir / "closure.json").string();
   ClosureResult r;
   r.wall = wall_condition_for(e, in.fit.chosen, in.wall_alpha_override);
-  if (e.geometry != "pile")
+  if (e.geometry != ensemble::Geometry::pile)
     std::printf("pipeline: [fit] closure wall condition alpha = %g: %s\n", r.wall.alpha,
                 r.wall.reason.c_str());
   const BuiltClosure built =

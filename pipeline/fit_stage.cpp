@@ -36,7 +36,7 @@ DriftProfile in_range(const DriftProfile& p, const std::optional<std::array<doub
 // Every form of the geometry and the chosen one; false when the chosen one failed.
 bool fit_forms(const FitInputs& in, const DriftProfile& fitted, FitResult& r) {
   std::vector<std::string> forms = ensemble::reducers::profile_forms(axisymmetric(in.experiment));
-  if (in.experiment.geometry == "pile") forms.push_back("cubic");
+  if (in.experiment.geometry == ensemble::Geometry::pile) forms.push_back("cubic");
   if (std::find(forms.begin(), forms.end(), in.form) == forms.end()) forms.push_back(in.form);
   bool have_fit = false;
   for (const auto& f : forms) {

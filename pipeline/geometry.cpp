@@ -9,7 +9,7 @@
 namespace forceline::pipeline {
 
 bool axisymmetric(const ensemble::Experiment& e) {
-  return (e.geometry == "pile" && !e.planar) || e.geometry == "cylindrical_silo";
+  return (e.geometry == ensemble::Geometry::pile && !e.planar) || e.geometry == ensemble::Geometry::cylindrical_silo;
 }
 
 const core::Wall* outer_cylinder(const ensemble::Experiment& e) {
@@ -41,16 +41,16 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 }
 
 std::string drift_form_for(const ensemble::Experiment& e) {
-  if (e.geometry == "pile") return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
-  if (e.geometry == "cylindrical_silo") return "exponential";
-  if (e.geometry == "silo") return smooth_side_walls(e) ? "linear" : "sinh";
+  if (e.geometry == ensemble::Geometry::pile) return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
+  if (e.geometry == ensemble::Geometry::cylindrical_silo) return "exponential";
+  if (e.geometry == ensemble::Geometry::silo) return smooth_side_walls(e) ? "linear" : "sinh";
   return "linear";
 }
 
 WallCondition wall_condition_for(const ensemble::Experiment& e,
                                  const ensemble::reducers::DriftFit& fit, double override_alpha) {
   WallCondition w;
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     w.reason = "a pile: no side walls";
     return w;
   }
@@ -61,7 +61,7 @@ WallCondition wall_condition_for(const ensemble::Experiment& e,
   }
   const auto* c = outer_cylinder(e);
   const bool frictionless =
-      e.geometry == "cylindrical_silo" ? c && c->mu == 0.0 : smooth_side_walls(e);
+      e.geometry == ensemble::Geometry::cylindrical_silo ? c && c->mu == 0.0 : smooth_side_walls(e);
   if (frictionless) {
     w.alpha = -1;
     w.reason = "frictionless walls: no shear";

@@ -27,7 +27,7 @@ std::string checked_drift_form(const PipelineOptions& o, const ensemble::Experim
   if (std::find(known.begin(), known.end(), form) == known.end())
     throw std::invalid_argument("--drift-form: expected one of " +
                                 ensemble::reducers::drift_forms_text() + ", got '" + form + "'");
-  if (form == "cubic" && e.geometry != "pile")
+  if (form == "cubic" && e.geometry != ensemble::Geometry::pile)
     throw std::invalid_argument("--drift-form cubic (eq. 2.7b, s = r / R_z) is for piles only");
   if (o.drift_range && form == "cubic")
     throw std::invalid_argument(

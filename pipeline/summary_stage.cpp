@@ -113,7 +113,7 @@ json summary_json(const SummaryInputs& in) {
   json rw_vs_dem = json::object();
   for (const auto& [q, v] : in.closure.rw_vs_dem) rw_vs_dem[q] = {{"l2", v.l2}, {"rms_dem", v.rms_dem}};
   json pj = {{"experiment", e.name},
-             {"geometry", e.geometry},
+             {"geometry", ensemble::to_string(e.geometry)},
              {"dimension", e.planar ? 2 : 3},
              {"scale", e.scale},
              {"realisations_analysed", in.run.states.size()},
@@ -141,7 +141,7 @@ json summary_json(const SummaryInputs& in) {
              {"closure_weight_balance", in.closure.solution.balance_error()},
              {"realisation_wall_seconds", st.wall_total},
              {"figures", in.figures}};
-  if (e.geometry == "pile") {
+  if (e.geometry == ensemble::Geometry::pile) {
     pj["angle_of_repose"] = mean_se_json(st.angle);
     pj["pile_kind"] = funnel_pile(e) ? "funnel" : "rained";
   } else {
@@ -168,7 +168,7 @@ void quantities_table(std::ostringstream& md, const SummaryInputs& in) {
   md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(st.packing_fraction), 4) << " |\n";
   md << "| coordination number | " << pm(mean_se(st.coordination)) << " |\n";
   md << "| coordination without rattlers | " << pm(mean_se(st.coordination_no_rattlers)) << " |\n";
-  if (e.geometry == "pile")
+  if (e.geometry == ensemble::Geometry::pile)
     md << "| angle of repose (deg), " << (funnel_pile(e) ? "funnel" : "rained") << " pile | "
        << pm(mean_se(st.angle), 2) << " (paper, R = 90: " << (funnel_pile(e) ? "19.9" : "17.3")
        << ") |\n";
@@ -179,7 +179,7 @@ void quantities_table(std::ostringstream& md, const SummaryInputs& in) {
      << " (rms residual " << sci(fit.chosen.rms) << ", " << fit.chosen.points << " points"
      << (in.drift_range ? " with " + fit.range_text + " (--drift-range)" : "") << ")"
      << (fit.bound_note.empty() ? "" : "; warning: " + fit.bound_note) << " |\n";
-  if (e.geometry != "pile")
+  if (e.geometry != ensemble::Geometry::pile)
     md << "| closure wall condition (eq. 2.6) | alpha = " << wall.alpha << ": " << wall.reason
        << " |\n";
   md << "| diffusivity D_x | " << fixed(fit.D, 3) << " d_p"
@@ -217,7 +217,7 @@ std::string summary_markdown(const SummaryInputs& in) {
   const auto& e = in.experiment;
   std::ostringstream md;
   md << "# " << e.name << ": forceline pipeline summary\n\n";
-  md << "Experiment `" << in.experiment_path << "` (" << e.geometry << ", "
+  md << "Experiment `" << in.experiment_path << "` (" << ensemble::to_string(e.geometry) << ", "
      << (e.planar ? "2-D" : "3-D") << ", geometric scale " << fixed(e.scale, 4)
      << " of the paper's case); " << ensemble::code_version()
      << ". Units: d_p, m_p g, stresses m_p g / d_p^2" << (e.planar ? " per unit thickness d_p" : "")

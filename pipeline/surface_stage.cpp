@@ -65,8 +65,8 @@ SurfaceResult measure_surface(const ensemble::Experiment& e, const std::vector<s
       s.height.push_back(b.first / n);
     }
   if (s.coord.size() < 2) throw std::runtime_error("free surface: fewer than 2 bins shared by every state");
-  if (e.geometry == "pile" || e.geometry == "cylindrical_silo") {
-    const SurfaceLine l = closure_surface(s, R, e.geometry == "pile");
+  if (e.geometry == ensemble::Geometry::pile || e.geometry == ensemble::Geometry::cylindrical_silo) {
+    const SurfaceLine l = closure_surface(s, R, e.geometry == ensemble::Geometry::pile);
     s.volume = volume_under(l.x, l.h, axisym);  // 2-D: per unit thickness d_p
   } else {
     double sum = 0;
