@@ -37,7 +37,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
+#include "core/depositor.hpp"
 #include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/simulation.hpp"

@@ -1,7 +1,7 @@
 #pragma once
 // The force loop over the rows of the half neighbour list (docs/PERFORMANCE.md: "What was
 // optimised"): a header, so that the same source is compiled twice, once with the default
-// flags (namespace kernel_generic, simulation.cpp) and once for avx512 without FMA
+// flags (namespace kernel_generic, simulation_forces.cpp) and once for avx512 without FMA
 // (namespace kernel_avx512, kernels_avx512.cpp); core/kernel_isa.hpp chooses at run time.
 // Both give the same bits: every operation is an IEEE one on the same operands in the same
 // order, only more lanes of it at once (no FMA, no reassociation).
@@ -18,13 +18,41 @@
 
 namespace forceline::core::FORCELINE_KERNEL_NS {
 
+// The contact of block slot u, as a state file records it (a recording evaluation only:
+// the generic build; always_inline like every helper of the loop).
+[[gnu::always_inline]] inline void record_pair_contact(const PairRowsView& v, const PairBlock& b,
+                                                       int u, double mu) {
+  const ContactInput c = pair_input(b, u, mu);
+  ContactOutput o;
+  o.r = b.r[u];
+  o.ccel = b.ccel[u];
+  o.fs1 = b.fs1[u];
+  o.fs2 = b.fs2[u];
+  o.fs3 = b.fs3[u];
+  v.contacts[static_cast<std::size_t>(b.k[u])] = make_contact(b.i[u], b.j[u], -1, c, o);
+}
+
+// The forces and torques of particles below `split` go straight into the particle arrays
+// (rows [begin, end) and their partners up to split belong to this thread alone); of those
+// at or above it into `far`, six per particle from split on (another thread owns them).
+//
+// The rows in blocks of up to kCapacity touching pairs: (1) the separations of the listed
+// pairs from (i, k) on, the touching ones appended to the block without a branch (the
+// touching test is a coin flip in a packing listed with a skin; as a branch it mispredicts
+// about half the time), the history of a pair that has just stopped touching zeroed (a
+// rare, well-predicted branch on its live flag); (2) their velocities and masses; (3) the
+// contact law on the whole block in one vectorised loop; (4) the forces scattered in list
+// order, row i's own sum added when its last pair has been scattered: the additions of a
+// pair-by-pair loop, in its order, so the result does not change.
+//
+// The row sums belong to row `open`; the rows between it and the next pair's row had no
+// touching pair, so they are skipped rather than given +0 (a no-op on values that are never
+// -0: the forces start at +0 and only pair sums are added, and x - x is +0), which on a
+// sparse list (rain) would be a read and write of six arrays per particle for nothing.
 template <ContactLaw Law, bool Record, bool Guard>
 inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end, PairBlock& b,
                       std::size_t split, double* __restrict far, bool update_history,
                       double& max_ov_out) {
-  // forces and torques of particles below `split` straight into the particle arrays (rows
-  // [begin, end) and their partners up to split belong to this thread alone); of those at or
-  // above it into `far`, six per particle from split on (another thread owns them)
   double* __restrict fx = v.fx;
   double* __restrict fy = v.fy;
   double* __restrict fz = v.fz;
@@ -46,23 +74,11 @@ inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end,
   double* __restrict s2 = v.s2;
   double max_ov = max_ov_out;
 
-  // The rows in blocks of up to kCapacity touching pairs: (1) the separations of the listed
-  // pairs from (i, k) on, the touching ones appended to the block without a branch (the
-  // touching test is a coin flip in a packing listed with a skin; as a branch it mispredicts
-  // about half the time), the history of a pair that has just stopped touching zeroed (a
-  // rare, well-predicted branch on its live flag); (2) their velocities and masses; (3) the
-  // contact law on the whole block in one vectorised loop; (4) the forces scattered in list
-  // order, row i's own sum added when its last pair has been scattered: the additions of a
-  // pair-by-pair loop, in its order, so the result does not change.
   constexpr int C = PairBlock::kCapacity;
   std::size_t i = begin;
   std::int32_t k = begin < end ? off[begin] : 0;
   std::size_t open = begin;  // the row whose own sums are being accumulated
   double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-  // The sums belong to row `open`; the rows between it and `row` had no touching pair, so
-  // they are skipped rather than given +0 (a no-op on values that are never -0: the forces
-  // start at +0 and only pair sums are added, and x - x is +0), which on a sparse list
-  // (rain) would be a read and write of six arrays per particle for nothing.
   const auto close_rows_before = [&](std::size_t row) {
     if (open < row) {
       fx[open] += fxi;
@@ -174,16 +190,7 @@ inline void pair_rows(const PairRowsView& v, std::size_t begin, std::size_t end,
         const double ov = b.radsum[u] - b.r[u];
         max_ov = max_ov < ov ? ov : max_ov;
       }
-      if constexpr (Record) {
-        const ContactInput c = pair_input(b, u, cp.mu);
-        ContactOutput o;
-        o.r = b.r[u];
-        o.ccel = b.ccel[u];
-        o.fs1 = b.fs1[u];
-        o.fs2 = b.fs2[u];
-        o.fs3 = b.fs3[u];
-        v.contacts[kk] = make_contact(b.i[u], b.j[u], -1, c, o);
-      }
+      if constexpr (Record) record_pair_contact(v, b, u, cp.mu);
     }
   }
   close_rows_before(end);

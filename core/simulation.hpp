@@ -15,9 +15,11 @@
 #include "core/contact_model.hpp"
 #include "core/contact_record.hpp"
 #include "core/kernel_isa.hpp"
+#include "core/kinetic_energy.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/pair_block.hpp"
 #include "core/particles.hpp"
+#include "core/simulation_state.hpp"
 #include "core/timers.hpp"
 #include "core/walls.hpp"
 
@@ -51,41 +53,6 @@ class SimulationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Everything beyond the particle arrays that a run needs to continue bitwise identically:
-// the neighbour list with its shear history, the rebuild reference positions, the previous
-// indices of particles inserted or removed since the last build, the walls' history and
-// positions, and the clock.
-struct DynamicState {
-  NeighborRows rows;
-  std::array<std::vector<double>, 3> reference;
-  std::vector<std::int32_t> prev_index;
-  std::vector<std::vector<double>> wall_shear;  // per wall: s0, s1, s2 interleaved per particle
-  std::vector<Wall> walls;
-  std::int64_t step = 0;
-  double time = 0.0;
-  bool force_rebuild = true;
-  bool setup_done = false;
-};
-
-// Kinetic energy of the mobile (not frozen) particles of p, translational plus rotational
-// (translational only if asked: LAMMPS' `compute ke`), and how many they are: what the
-// static test reads, from a running simulation or from a checkpoint's particles.
-double mobile_kinetic_energy(const Particles& p, bool translational_only = false);
-std::size_t mobile_count(const Particles& p);
-
-// The mobile particle holding the most kinetic energy, and its share: where one grain holds
-// nearly all of it, the static test waits on that grain, not on the packing (a grain
-// spinning about the line of two nearly opposite contacts is undamped with gamma_t = 0 and
-// no rolling or twisting resistance; docs/DEPOSITION.md).
-// Ranked by the energy a static test reads: translational plus rotational, or translational
-// only (`"stop": {"energy": "translational"}`).
-struct EnergyHolder {
-  std::size_t index = 0;
-  double share = 0;             // of the mobile particles' energy of that kind (0: none)
-  double rotational_share = 0;  // of its own kinetic energy, translational plus rotational
-};
-EnergyHolder most_energetic(const Particles& p, bool translational_only = false);
-
 class Simulation {
  public:
   Simulation(SimulationConfig config, Particles particles);
@@ -101,16 +68,16 @@ class Simulation {
   // The pair loop this simulation runs (config().kernel resolved: never automatic).
   KernelIsa kernel_isa() const { return kernel_; }
   std::vector<Wall>& walls() { return cfg_.walls; }
-  std::int64_t step_count() const { return step_; }
-  double time() const { return time_; }
+  std::int64_t step_count() const { return st_.step; }
+  double time() const { return st_.time; }
   void set_clock(std::int64_t step, double time) {
-    step_ = step;
-    time_ = time;
+    st_.step = step;
+    st_.time = time;
   }
-  const PhaseTimers& timers() const { return timers_; }
-  PhaseTimers& timers() { return timers_; }
-  const NeighborRows& neighbors() const { return nlist_.rows(); }
-  std::int64_t rebuild_count() const { return rebuilds_; }
+  const PhaseTimers& timers() const { return diag_.timers; }
+  PhaseTimers& timers() { return diag_.timers; }
+  const NeighborRows& neighbors() const { return st_.nlist.rows(); }
+  std::int64_t rebuild_count() const { return diag_.rebuilds; }
 
   // Translational plus rotational kinetic energy of the mobile particles (translational
   // only if asked: LAMMPS' `compute ke`).
@@ -118,16 +85,18 @@ class Simulation {
     return mobile_kinetic_energy(p_, translational_only);
   }
   // The same split for particle i: {translational, rotational} (I = 2/5 m r^2).
-  static std::array<double, 2> kinetic_energy(const Particles& p, std::size_t i);
+  static std::array<double, 2> kinetic_energy(const Particles& p, std::size_t i) {
+    return particle_kinetic_energy(p, i);
+  }
   std::size_t mobile_count() const { return core::mobile_count(p_); }
   // Force exerted by wall w on the grains at the last force evaluation.
-  const std::array<double, 3>& wall_force(std::size_t w) const { return wall_force_[w]; }
+  const std::array<double, 3>& wall_force(std::size_t w) const { return diag_.wall_force[w]; }
   // How many particles wall w's pass visited at the last force evaluation (n where it
   // visited all: a moving wall, a recording evaluation, or wall_candidates off).
-  std::size_t wall_visits(std::size_t w) const { return wall_visits_.at(w); }
+  std::size_t wall_visits(std::size_t w) const { return diag_.wall_visits.at(w); }
   // Largest overlap (pairs and walls) at the last force evaluation, in d_p (0 with the
   // guard off).
-  double max_overlap() const { return std::max(max_overlap_, max_wall_overlap_); }
+  double max_overlap() const { return std::max(diag_.max_overlap, diag_.max_wall_overlap); }
 
   // Particles were appended to particles() (or their positions reset): they join the
   // neighbour list at the next step, with no contact history.
@@ -136,25 +105,25 @@ class Simulation {
   void remove_particles(const std::vector<unsigned char>& keep);
 
   // The next force evaluation also records the contact network (read with contacts()).
-  void record_contacts_next() { record_ = true; }
-  const std::vector<Contact>& contacts() const { return contacts_; }
+  void record_contacts_next() { ws_.record = true; }
+  const std::vector<Contact>& contacts() const { return diag_.contacts; }
   // Evaluates forces now (no history update) and records the network: for a state read
   // from a file or at the end of a run. The particle forces become those of this
   // evaluation (consistent with the contacts); the shear history is left untouched.
   void evaluate_contacts();
 
   // Checkpoints: the state beyond the particles, and a simulation continued from it.
-  DynamicState export_state() const;
-  Simulation(SimulationConfig config, Particles particles, const DynamicState& state);
+  SimulationState export_state() const;
+  Simulation(SimulationConfig config, Particles particles, const SimulationState& state);
 
-  // Per-wall shear history, for checkpoints (s0, s1, s2 per particle).
+  // Per-wall shear history (s0, s1, s2 per particle): restore_shear_history sets it.
   struct WallHistory {
     std::vector<double> s0, s1, s2;
   };
-  std::vector<WallHistory>& wall_history() { return wall_hist_; }
-  NeighborList& neighbor_list() { return nlist_; }
+  std::vector<WallHistory>& wall_history() { return st_.wall_hist; }
+  NeighborList& neighbor_list() { return st_.nlist; }
   // Reference positions of the last neighbour build (the rebuild test uses them).
-  std::array<std::vector<double>, 3>& reference_positions() { return ref_; }
+  std::array<std::vector<double>, 3>& reference_positions() { return st_.reference; }
 
  private:
   void rebuild();
@@ -173,24 +142,20 @@ class Simulation {
   void final_integrate();
   void check_guard() const;
 
-  SimulationConfig cfg_;
-  KernelIsa kernel_ = KernelIsa::generic;
-  IntegratorLoops loops_;  // the integrator's loops of that build
-  Particles p_;
-  CellGrid grid_;
-  NeighborList nlist_;
-  std::vector<WallHistory> wall_hist_;
-  std::vector<std::array<double, 3>> wall_force_;
-  std::array<std::vector<double>, 3> ref_;
-  std::vector<std::int32_t> prev_index_;
-  std::vector<std::int32_t> order_scratch_;
-  std::vector<unsigned char> scratch_;
-  std::vector<std::vector<double>> thread_buf_;      // per-thread force/torque beyond its rows
-  std::vector<char> moved_;  // per thread: a particle moved past half the skin (drift)
-  std::vector<ThreadPairBlock> pair_blocks_;         // per-thread block of touching pairs
-  std::vector<PackedPosition> packed_pos_;           // the force loop's copy of x, y, z, R
-  std::vector<PackedMotion> packed_motion_;          // and of v, omega, m, frozen
-  std::vector<double> thread_max_ov_;                // per-thread largest overlap
+  // (a) What a checkpoint holds beyond the particles, in the form the step reads it
+  // (SimulationState is its form in a file: export_state and the restoring constructor
+  // convert). The walls themselves, as they move, are cfg_.walls.
+  struct State {
+    NeighborList nlist;                            // its rows: the pairs and their shear history
+    std::vector<WallHistory> wall_hist;            // per wall
+    std::array<std::vector<double>, 3> reference;  // positions at the last build
+    std::vector<std::int32_t> prev_index;          // row at the last build (-1: inserted since)
+    std::int64_t step = 0;
+    double time = 0.0;
+    bool force_rebuild = true;
+    bool setup_done = false;
+  };
+
   // What each thread writes at every wall contact, on a cache line of its own: two threads
   // adding to one line would pass it between their cores at every contact.
   struct alignas(64) WallSums : std::array<double, 3> {};
@@ -198,9 +163,6 @@ class Simulation {
     double overlap = 0.0;
     std::int32_t particle = -1, wall = -1;
   };
-  std::vector<WallSums> wall_partial_;  // per wall and thread, force sums
-  std::vector<const std::vector<std::int32_t>*> wall_pass_index_;  // per wall, candidates
-  std::vector<WallMax> wall_max_;  // per thread, the largest wall overlap and where
   // Per wall, the mobile particles that can touch it before the next neighbour build (within
   // R + skin of it at the last build's positions) and the wall as it was when they were
   // found; the wall pass visits only those while the wall has not moved. Built at the first
@@ -209,21 +171,46 @@ class Simulation {
     Wall surface;
     std::vector<std::int32_t> index;
   };
-  std::vector<WallCandidates> wall_near_;
-  std::vector<std::size_t> wall_visits_;
-  bool wall_near_valid_ = false;
-  std::vector<Contact> contacts_;
-  PhaseTimers timers_;
-  std::int64_t step_ = 0;
-  std::int64_t rebuilds_ = 0;
-  double time_ = 0.0;
-  double max_overlap_ = 0.0;
-  double max_wall_overlap_ = 0.0;
-  std::int32_t max_wall_particle_ = -1, max_wall_ = -1;
-  bool force_rebuild_ = true;
-  bool record_ = false;
-  bool setup_done_ = false;
-  double cell_cut_ = 0.0;
+  // (b) The per-step workspace: buffers kept from step to step so that the loop does not
+  // allocate, rebuilt from the state whenever needed (never checkpointed).
+  struct Workspace {
+    CellGrid grid;
+    double cell_cut = 0.0;
+    std::vector<std::int32_t> order_scratch;
+    std::vector<unsigned char> scratch;
+    std::vector<std::vector<double>> thread_buf;  // per-thread force/torque beyond its rows
+    std::vector<char> moved;  // per thread: a particle moved past half the skin (drift)
+    std::vector<ThreadPairBlock> pair_blocks;  // per-thread block of touching pairs
+    std::vector<PackedPosition> packed_pos;    // the force loop's copy of x, y, z, R
+    std::vector<PackedMotion> packed_motion;   // and of v, omega, m, frozen
+    std::vector<double> thread_max_ov;         // per-thread largest overlap
+    std::vector<WallSums> wall_partial;        // per wall and thread, force sums
+    std::vector<const std::vector<std::int32_t>*> wall_pass_index;  // per wall, candidates
+    std::vector<WallMax> wall_max;  // per thread, the largest wall overlap and where
+    std::vector<WallCandidates> wall_near;
+    bool wall_near_valid = false;
+    bool record = false;  // the next force evaluation records the contacts
+  };
+
+  // (c) What the last force evaluation measured and the run's statistics.
+  struct Diagnostics {
+    PhaseTimers timers;
+    std::int64_t rebuilds = 0;
+    std::vector<Contact> contacts;  // recorded by the last recording evaluation
+    std::vector<std::array<double, 3>> wall_force;
+    std::vector<std::size_t> wall_visits;
+    double max_overlap = 0.0;  // pairs
+    double max_wall_overlap = 0.0;
+    std::int32_t max_wall_particle = -1, max_wall = -1;
+  };
+
+  SimulationConfig cfg_;
+  KernelIsa kernel_ = KernelIsa::generic;
+  IntegratorLoops loops_;  // the integrator's loops of that build
+  Particles p_;
+  State st_;
+  Workspace ws_;
+  Diagnostics diag_;
 };
 
 }  // namespace forceline::core

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/json_reader.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/state_file.hpp"

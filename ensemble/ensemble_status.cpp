@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/simulation.hpp"
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/json_reader.hpp"

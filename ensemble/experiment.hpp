@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
+#include "core/deletion.hpp"
+#include "core/depositor.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/json_reader.hpp"
 
@@ -86,7 +88,7 @@ std::uint64_t realisation_seed(std::uint64_t experiment_seed, std::int64_t k);
 core::Particles initial_particles(const Experiment& e, std::int64_t& next_id);
 
 // The progress of one realisation, enough to resume it bitwise (with the simulation's
-// particles and DynamicState, and the depositor's state).
+// particles and SimulationState, and the depositor's state).
 struct RunProgress {
   int stage = 0;  // 0: deposit; 1..: lift stages, then final static
   bool lifting = false;

@@ -1,5 +1,7 @@
 #include "ensemble/state_file.hpp"
 
+#include "ensemble/file_sections.hpp"
+
 #include <fcntl.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
@@ -13,7 +15,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #ifndef FORCELINE_VERSION
@@ -27,179 +28,23 @@ const char* build_git_revision();  // generated at build time (cmake/git_revisio
 namespace forceline::ensemble {
 
 namespace fs = std::filesystem;
-
-// Tripwires: a field added to one of these structs must be added to the checkpoint writer
-// and reader below (and to docs/FORMATS.md), or a resumed run would silently lose it.
-static_assert(sizeof(RunProgress) == 128, "RunProgress changed: update ensemble/state_file.cpp");
-static_assert(sizeof(core::Wall) == 112, "core::Wall changed: update ensemble/state_file.cpp");
+// Tripwire: a field added to core::Contact must be added to the state writer and reader
+// below (and to docs/FORMATS.md).
 static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemble/state_file.cpp");
-// (NeighborRows::live and image are derived from the history and positions on restore)
-static_assert(sizeof(core::DynamicState) == 336,
-              "core::DynamicState changed: update ensemble/state_file.cpp");
 
 namespace {
 
+using detail::bad;
+using detail::check_format;
+using detail::close_pausing;
+using detail::read_particles;
+using detail::read_provenance;
+using detail::read_walls;
+using detail::write_particles;
+using detail::write_provenance;
+using detail::write_walls;
+
 const char* kStateFormat = "forceline-state";
-const char* kCheckpointFormat = "forceline-checkpoint";
-const char* kUnits =
-    "reduced units: length d_p (mean diameter), mass m_p (mass of a sphere of diameter d_p), "
-    "time sqrt(d_p/g), velocity sqrt(g d_p), force m_p g, torque m_p g d_p";
-
-[[noreturn]] void bad(const std::string& where, const std::string& what) {
-  throw h5::Error(where + ": " + what);
-}
-
-// ---- common pieces -----------------------------------------------------------------------
-
-void write_provenance(h5::Group& g, const Provenance& p, const char* format) {
-  g.set_attribute("format", format);
-  g.set_attribute("schema_version", kSchemaVersion);
-  g.set_attribute("experiment", p.experiment.dump());
-  g.set_attribute("experiment_name", p.experiment.value("name", std::string("experiment")));
-  g.set_attribute("seed", p.seed);
-  g.set_attribute("realisation", p.realisation);
-  g.set_attribute("threads_per_realisation", static_cast<std::int64_t>(p.threads));
-  g.set_attribute("code_version", p.code_version.empty() ? code_version() : p.code_version);
-  g.set_attribute("units", kUnits);
-}
-
-// Format and schema version first, so a foreign or newer file is named as such.
-void check_format(const h5::Group& g, const char* format) {
-  if (!g.has_attribute("format"))
-    bad(g.file(),
-        std::string("not a forceline file (no 'format' attribute; expected ") + format + ")");
-  const std::string f = g.string_attribute("format");
-  if (f != format) bad(g.file(), "is a '" + f + "' file, expected '" + format + "'");
-  const std::int64_t v = g.integer_attribute("schema_version");
-  if (v > kSchemaVersion)
-    bad(g.file(), "schema version " + std::to_string(v) + " is newer than this forceline's (" +
-                      std::to_string(kSchemaVersion) + "): use a newer forceline");
-  if (v < 1) bad(g.file(), "invalid schema version " + std::to_string(v));
-}
-
-Provenance read_provenance(const h5::Group& g) {
-  Provenance p;
-  try {
-    p.experiment = parse_json(g.string_attribute("experiment"), "attribute 'experiment'");
-  } catch (const ConfigError& e) {
-    bad(g.where(""), e.what());
-  }
-  p.seed = g.unsigned_attribute("seed");
-  p.realisation = g.integer_attribute("realisation");
-  p.threads = static_cast<int>(g.integer_attribute("threads_per_realisation"));
-  p.code_version = g.string_attribute("code_version");
-  return p;
-}
-
-void write_particles(h5::Group g, const core::Particles& p, bool checkpointed_only) {
-  p.for_each_field([&](const char* name, const auto& v, bool ckpt) {
-    if (!checkpointed_only || ckpt) g.write(name, v);
-  });
-}
-
-core::Particles read_particles(const h5::Group& g, bool checkpointed_only) {
-  core::Particles p;
-  const std::size_t n = g.shape("x").rows;
-  p.for_each_field([&](const char* name, auto& v, bool ckpt) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    if (checkpointed_only && !ckpt) {
-      v.assign(n, T{});
-      return;
-    }
-    v = g.read<T>(name);
-    if (v.size() != n)
-      bad(g.where(name), std::to_string(v.size()) + " values, expected " + std::to_string(n) +
-                             " (as /particles/x)");
-  });
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(p.radius[i] > 0 && std::isfinite(p.radius[i])) ||
-        !(p.mass[i] > 0 && std::isfinite(p.mass[i])))
-      bad(g.where("radius"),
-          "particle " + std::to_string(i) + " has a non-positive radius or mass");
-  }
-  return p;
-}
-
-void write_walls(h5::Group& g, const std::vector<core::Wall>& walls) {
-  nlohmann::json names = nlohmann::json::array();
-  std::vector<std::int32_t> kind, axis;
-  std::vector<double> mu, position, cx, cy, radius, zlo, zhi, velocity;
-  for (const auto& w : walls) {
-    names.push_back(w.name);
-    kind.push_back(w.kind == core::WallKind::plane ? 0 : 1);
-    axis.push_back(w.axis);
-    mu.push_back(w.mu);
-    position.push_back(w.position);
-    cx.push_back(w.cx);
-    cy.push_back(w.cy);
-    radius.push_back(w.radius);
-    zlo.push_back(w.zlo);
-    zhi.push_back(w.zhi);
-    velocity.push_back(w.velocity);
-  }
-  g.set_attribute("names", names.dump());
-  g.set_attribute("kind_values",
-                  "0 = plane normal to axis (0 x, 1 y, 2 z) at position; 1 = cylinder along z");
-  g.write("kind", kind);
-  g.write("axis", axis);
-  g.write("mu", mu);
-  g.write("position", position);
-  g.write("cx", cx);
-  g.write("cy", cy);
-  g.write("radius", radius);
-  g.write("zlo", zlo);
-  g.write("zhi", zhi);
-  g.write("velocity", velocity);
-}
-
-std::vector<core::Wall> read_walls(const h5::Group& g) {
-  nlohmann::json names;
-  try {
-    names = nlohmann::json::parse(g.string_attribute("names"));
-  } catch (const nlohmann::json::exception& e) {
-    bad(g.where(""), std::string("attribute 'names' is not a JSON array: ") + e.what());
-  }
-  if (!names.is_array()) bad(g.where(""), "attribute 'names' is not a JSON array");
-  const std::size_t nw = names.size();
-  auto ints = [&](const char* n) {
-    auto v = g.read<std::int32_t>(n);
-    if (v.size() != nw)
-      bad(g.where(n), std::to_string(v.size()) + " values for " + std::to_string(nw) + " walls");
-    return v;
-  };
-  auto reals = [&](const char* n) {
-    auto v = g.read<double>(n);
-    if (v.size() != nw)
-      bad(g.where(n), std::to_string(v.size()) + " values for " + std::to_string(nw) + " walls");
-    return v;
-  };
-  const auto kind = ints("kind"), axis = ints("axis");
-  const auto mu = reals("mu"), position = reals("position"), cx = reals("cx"), cy = reals("cy"),
-             radius = reals("radius"), zlo = reals("zlo"), zhi = reals("zhi"),
-             velocity = reals("velocity");
-  std::vector<core::Wall> walls(nw);
-  for (std::size_t w = 0; w < nw; ++w) {
-    if (!names[w].is_string())
-      bad(g.where(""), "wall name " + std::to_string(w) + " is not a string");
-    if (kind[w] != 0 && kind[w] != 1)
-      bad(g.where("kind"), "wall " + std::to_string(w) + ": unknown kind");
-    if (axis[w] < 0 || axis[w] > 2)
-      bad(g.where("axis"), "wall " + std::to_string(w) + ": axis not 0, 1 or 2");
-    auto& x = walls[w];
-    x.name = names[w].get<std::string>();
-    x.kind = kind[w] == 0 ? core::WallKind::plane : core::WallKind::cylinder;
-    x.axis = axis[w];
-    x.mu = mu[w];
-    x.position = position[w];
-    x.cx = cx[w];
-    x.cy = cy[w];
-    x.radius = radius[w];
-    x.zlo = zlo[w];
-    x.zhi = zhi[w];
-    x.velocity = velocity[w];
-  }
-  return walls;
-}
 
 std::vector<double> flat3(const std::vector<std::array<double, 3>>& v) {
   std::vector<double> f;
@@ -270,10 +115,14 @@ void pause_point(const char* stage, const std::string& file) {
   for (;;) ::pause();
 }
 
+}  // namespace
+
 // Closes (writes) a file built in memory; the "fill" stage pauses with half of it on disk.
-void close_pausing(h5::File& f, const std::string& tmp) {
+void detail::close_pausing(h5::File& f, const std::string& tmp) {
   f.close([&] { pause_point("fill", tmp); });
 }
+
+namespace {
 
 void fsync_path(const std::string& path, bool directory) {
   const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
@@ -551,194 +400,6 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5_path, const 
   });
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   write_text_atomically(xdmf_path, x.str());
-}
-
-// ---- checkpoints -------------------------------------------------------------------------
-
-Checkpoint make_checkpoint(const RealisationRunner& r, Provenance prov, double wall_seconds) {
-  Checkpoint c;
-  c.provenance = std::move(prov);
-  c.particles = r.simulation().particles();
-  c.dynamic = r.simulation().export_state();
-  const core::Depositor& d = r.depositor();
-  c.depositor.inserted = d.inserted();
-  c.depositor.fills = d.fills();
-  c.depositor.next_id = d.next_id();
-  c.depositor.last_time = d.last_insert_time();
-  c.depositor.rng = d.rng_state();
-  c.progress = r.progress();
-  c.wall_seconds = wall_seconds;
-  return c;
-}
-
-void write_checkpoint(const std::string& path, const Checkpoint& c) {
-  h5::Lock lock;
-  write_atomically(path, [&](const std::string& tmp) {
-    h5::File f = h5::File::create(tmp);
-    h5::Group& root = f.root();
-    write_provenance(root, c.provenance, kCheckpointFormat);
-    const core::DynamicState& d = c.dynamic;
-    root.set_attribute("step", d.step);
-    root.set_attribute("time", d.time);
-    root.set_attribute("force_rebuild", d.force_rebuild);
-    root.set_attribute("setup_done", d.setup_done);
-    root.set_attribute("wall_seconds", c.wall_seconds);
-    write_particles(root.create_group("particles"), c.particles, true);
-    root.write("prev_index", d.prev_index);
-    {
-      h5::Group g = root.create_group("neighbors");
-      g.write("offsets", d.rows.offsets);
-      g.write("j", d.rows.j);
-      g.write("s0", d.rows.s0);
-      g.write("s1", d.rows.s1);
-      g.write("s2", d.rows.s2);
-      g.write("reference_x", d.reference[0]);
-      g.write("reference_y", d.reference[1]);
-      g.write("reference_z", d.reference[2]);
-    }
-    {
-      h5::Group g = root.create_group("walls");
-      write_walls(g, d.walls);
-      for (std::size_t w = 0; w < d.wall_shear.size(); ++w)
-        g.write("shear_" + std::to_string(w), d.wall_shear[w], 3);
-    }
-    {
-      h5::Group g = root.create_group("depositor");
-      g.set_attribute("inserted", c.depositor.inserted);
-      g.set_attribute("fills", c.depositor.fills);
-      g.set_attribute("next_id", c.depositor.next_id);
-      g.set_attribute("last_time", c.depositor.last_time);
-      // the generator's text state as bytes in a checksummed dataset
-      g.write("rng_state",
-              std::vector<std::uint8_t>(c.depositor.rng.begin(), c.depositor.rng.end()));
-    }
-    {
-      h5::Group g = root.create_group("progress");
-      const RunProgress& p = c.progress;
-      g.set_attribute("stage", static_cast<std::int64_t>(p.stage));
-      g.set_attribute("lifting", p.lifting);
-      g.set_attribute("pouring_done", p.pouring_done);
-      g.set_attribute("level_time", p.level_time);
-      g.set_attribute("level_count", p.level_count);
-      g.set_attribute("below_since", p.below_since);
-      g.set_attribute("removed", p.removed);
-      g.set_attribute("fallen", p.fallen);
-      g.set_attribute("finished", p.finished);
-      g.set_attribute("is_static", p.is_static);
-      g.set_attribute("time_limited", p.time_limited);
-      g.set_attribute("static_energy", p.static_energy);
-      g.set_attribute("static_energy_since", p.static_energy_since);
-      g.set_attribute("message", p.message);
-    }
-    close_pausing(f, tmp);
-  });
-}
-
-Checkpoint read_checkpoint(const std::string& path) {
-  h5::Lock lock;
-  h5::File f = h5::File::open(path);
-  const h5::Group& root = f.root();
-  check_format(root, kCheckpointFormat);
-  Checkpoint c;
-  c.provenance = read_provenance(root);
-  core::DynamicState& d = c.dynamic;
-  d.step = root.integer_attribute("step");
-  d.time = root.number_attribute("time");
-  d.force_rebuild = root.integer_attribute("force_rebuild") != 0;
-  d.setup_done = root.integer_attribute("setup_done") != 0;
-  c.wall_seconds = root.number_attribute("wall_seconds");
-  if (d.step < 0 || !std::isfinite(d.time)) bad(path, "invalid step or time");
-  c.particles = read_particles(root.group("particles"), true);
-  const std::size_t n = c.particles.size();
-  d.prev_index = root.read<std::int32_t>("prev_index");
-  if (d.prev_index.size() != n)
-    bad(root.where("prev_index"),
-        std::to_string(d.prev_index.size()) + " values for " + std::to_string(n) + " particles");
-  {
-    const h5::Group g = root.group("neighbors");
-    auto& r = d.rows;
-    r.offsets = g.read<std::int32_t>("offsets");
-    r.j = g.read<std::int32_t>("j");
-    r.s0 = g.read<double>("s0");
-    r.s1 = g.read<double>("s1");
-    r.s2 = g.read<double>("s2");
-    for (int a = 0; a < 3; ++a)
-      d.reference[static_cast<std::size_t>(a)] =
-          g.read<double>(std::string("reference_") + "xyz"[a]);
-    // the list must be a well-formed compressed row structure over the particles it was
-    // built for, so that a damaged file cannot make the engine read out of bounds
-    const std::size_t rows = r.rows();
-    if (const auto defect = r.check()) bad(g.where(defect.dataset), defect.message);
-    for (const auto& ref : d.reference)
-      if (ref.size() != rows && !(ref.empty() && rows == 0))
-        bad(g.where("reference_x"), "reference positions do not match the neighbour rows");
-    // rows over other particles: grains were added or removed since the last build, and
-    // the rebuild due next (force_rebuild) carries their history through prev_index
-    if (d.setup_done && rows != n && !d.force_rebuild)
-      bad(g.where(""), "neighbour rows do not match the particles");
-    for (std::size_t i = 0; i < n; ++i)
-      if (d.prev_index[i] < -1 ||
-          (d.prev_index[i] >= 0 && static_cast<std::size_t>(d.prev_index[i]) >= rows))
-        bad(root.where("prev_index"),
-            "particle " + std::to_string(i) + " has an out-of-range previous index");
-  }
-  {
-    const h5::Group g = root.group("walls");
-    d.walls = read_walls(g);
-    for (std::size_t w = 0; w < d.walls.size(); ++w) {
-      auto v = g.read<double>("shear_" + std::to_string(w), n > 0 ? 3 : 0);
-      if (v.size() != 3 * n)
-        bad(g.where("shear_" + std::to_string(w)), "expected " + std::to_string(n) + " x 3");
-      d.wall_shear.push_back(std::move(v));
-    }
-  }
-  {
-    const h5::Group g = root.group("depositor");
-    c.depositor.inserted = g.integer_attribute("inserted");
-    c.depositor.fills = g.integer_attribute("fills");
-    c.depositor.next_id = g.integer_attribute("next_id");
-    c.depositor.last_time = g.number_attribute("last_time");
-    const auto bytes = g.read<std::uint8_t>("rng_state");
-    c.depositor.rng.assign(bytes.begin(), bytes.end());
-    // the text must parse back to a generator that prints the same text
-    std::mt19937_64 probe;
-    std::istringstream in(c.depositor.rng);
-    in >> probe;
-    std::ostringstream out;
-    out << probe;
-    if (!in || out.str() != c.depositor.rng)
-      bad(g.where("rng_state"), "not a valid random-number generator state");
-  }
-  {
-    const h5::Group g = root.group("progress");
-    RunProgress& p = c.progress;
-    p.stage = static_cast<int>(g.integer_attribute("stage"));
-    p.lifting = g.integer_attribute("lifting") != 0;
-    p.pouring_done = g.integer_attribute("pouring_done") != 0;
-    p.level_time = g.number_attribute("level_time");
-    p.level_count = g.integer_attribute("level_count");
-    p.below_since = g.number_attribute("below_since");
-    p.removed = g.integer_attribute("removed");
-    // absent from the checkpoints written before it was counted (then none fell, or the
-    // message will not say so)
-    p.fallen = g.has_attribute("fallen") ? g.integer_attribute("fallen") : 0;
-    p.finished = g.integer_attribute("finished") != 0;
-    p.is_static = g.integer_attribute("is_static") != 0;
-    // absent from the checkpoints written before a time limit could be raised (only
-    // running realisations had checkpoints then)
-    p.time_limited = g.has_attribute("time_limited") && g.integer_attribute("time_limited") != 0;
-    // absent before a run could change the static criterion: the experiment file's, from
-    // the start (RunProgress)
-    if (g.has_attribute("static_energy")) {
-      p.static_energy = g.string_attribute("static_energy");
-      if (!is_static_energy_name(p.static_energy))
-        bad(g.where(""),
-            "static_energy '" + p.static_energy + "' is not " + static_energy_names_text());
-      p.static_energy_since = g.number_attribute("static_energy_since");
-    }
-    p.message = g.string_attribute("message");
-  }
-  return c;
 }
 
 }  // namespace forceline::ensemble

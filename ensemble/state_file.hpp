@@ -1,7 +1,7 @@
 #pragma once
 // A realisation on disk (schema in docs/FORMATS.md): static states and deposition snapshots
 // (particles, the full contact network, wall loads, provenance) with an XDMF sidecar for
-// ParaView, and checkpoints (everything needed to continue the run bitwise). Files are
+// ParaView; checkpoints are in ensemble/checkpoint_file.hpp. Files are
 // written atomically (temporary file in the same folder, close, fsync, rename) and read with
 // validation: format and schema version, required datasets with consistent sizes, Fletcher32
 // checksums; a truncated, corrupt or foreign file throws h5::Error naming the file and what
@@ -13,7 +13,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/deposition.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/hdf5_file.hpp"
@@ -78,26 +77,6 @@ ParticleState read_state_header(const std::string& path);
 
 // XDMF 3 sidecar describing the particles of an HDF5 state as points with their fields.
 void write_xdmf(const std::string& xdmf_path, const std::string& h5_path, const ParticleState& s);
-
-// Depositor state in a checkpoint.
-struct DepositorState {
-  std::int64_t inserted = 0, fills = 0, next_id = 1;
-  double last_time = 0;
-  std::string rng;  // std::mt19937_64 as text
-};
-
-struct Checkpoint {
-  Provenance provenance;
-  core::Particles particles;  // in the simulation's current order, checkpointed fields
-  core::DynamicState dynamic;
-  DepositorState depositor;
-  RunProgress progress;
-  double wall_seconds = 0;  // spent on this realisation so far
-};
-
-Checkpoint make_checkpoint(const RealisationRunner& r, Provenance prov, double wall_seconds);
-void write_checkpoint(const std::string& path, const Checkpoint& c);
-Checkpoint read_checkpoint(const std::string& path);
 
 // Writes `path` through a temporary file in the same folder: `fill(tmp_path)` writes the
 // temporary, which is then fsync'ed and renamed over `path` (and the folder fsync'ed).

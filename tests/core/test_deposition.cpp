@@ -3,7 +3,10 @@
 
 #include <cmath>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
+#include "core/deletion.hpp"
+#include "core/depositor.hpp"
+#include "core/static_state.hpp"
 #include "core_support.hpp"
 
 using namespace forceline;

@@ -1,6 +1,6 @@
-// The blow-up guards (core/simulation.cpp): a non-finite position and an overlap beyond
-// max_overlap (between two grains, or a grain and a wall) stop the run with a
-// SimulationError naming the step, the particles and the cause, at 1 and 2 threads; with
+// The blow-up guards (core/simulation.cpp, simulation_forces.cpp): a non-finite position
+// and an overlap beyond max_overlap (between two grains, or a grain and a wall) stop the run
+// with a SimulationError naming the step, the particles and the cause, at 1 and 2 threads; with
 // the guard off (for the benchmark only) the same overlap passes.
 #include <doctest/doctest.h>
 

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <string>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
 #include "core_support.hpp"
 
 using namespace forceline;
@@ -23,7 +23,7 @@ bool avx512_required() {
 
 struct Run {
   core::Particles particles;
-  core::DynamicState state;
+  core::SimulationState state;
   std::vector<core::Contact> contacts;
   core::KernelIsa ran = core::KernelIsa::automatic;  // the loops the simulation ran
 };

@@ -1,11 +1,12 @@
-// A simulation continued from its exported state (particles + DynamicState + depositor)
+// A simulation continued from its exported state (particles + SimulationState + depositor)
 // is bitwise the same as one never interrupted, at 1 and 2 threads, with insertion,
 // deletion and a moving wall in flight.
 #include <doctest/doctest.h>
 
 #include <cstring>
 
-#include "core/deposition.hpp"
+#include "core/deletion.hpp"
+#include "core/depositor.hpp"
 #include "core_support.hpp"
 
 using namespace forceline;
@@ -88,7 +89,7 @@ TEST_CASE("continuing from an exported state is bitwise identical to an uninterr
     REQUIRE(touching > 20);
     // the checkpoint: copies of everything, as a file would hold them
     const core::Particles saved = a.particles();
-    const core::DynamicState state = a.export_state();
+    const core::SimulationState state = a.export_state();
     const std::string rng = a_dep.rng_state();
     core::Simulation b(w.cfg, saved, state);
     core::Depositor b_dep(w.spec, 12345);  // wrong seed on purpose: the state must override it
@@ -108,11 +109,11 @@ TEST_CASE("a state whose neighbour list is not a half list over its rows is refu
   core::Simulation a(w.cfg, core::Particles{});
   core::Depositor dep(w.spec, 99);
   advance(a, dep, w.del, 300);
-  const core::DynamicState good = a.export_state();
+  const core::SimulationState good = a.export_state();
   REQUIRE(good.rows.pairs() > 10);
   std::size_t first = 0;  // the first row with a pair
   while (good.rows.offsets[first + 1] == good.rows.offsets[first]) ++first;
-  const auto refused = [&](const core::DynamicState& s, const std::string& what) {
+  const auto refused = [&](const core::SimulationState& s, const std::string& what) {
     std::string msg;
     try {
       core::Simulation b(w.cfg, a.particles(), s);

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/state_file.hpp"
 

@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"

@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"

@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"

@@ -11,6 +11,7 @@
 #endif
 
 #include "closure/config.hpp"
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "ensemble/state_file.hpp"

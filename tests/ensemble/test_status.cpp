@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/simulation.hpp"
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/ensemble_status.hpp"
 #include "ensemble/state_file.hpp"

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <string>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "ensemble/state_file.hpp"
 
