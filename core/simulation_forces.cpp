@@ -154,6 +154,15 @@ inline bool history_set(const double* s0, const double* s1, const double* s2, st
   std::memcpy(&c, s2 + i, sizeof c);
   return (a | b | c) != 0;
 }
+
+// The wall contact law, called out of line as the wall pass called it when the pass shared a
+// translation unit with the rest of the simulation: in this smaller unit GCC would inline it
+// into the pass (twice its size), a change of the pass's code that no measurement asked for.
+template <ContactLaw Law>
+[[gnu::noinline]] ContactOutput wall_contact_force(const ContactParams& cp, const ContactInput& c,
+                                                   double* shear, bool update_history, double dt) {
+  return contact_force<Law>(cp, c, shear, update_history, dt);
+}
 }  // namespace
 
 void Simulation::build_wall_candidates() {
@@ -263,7 +272,7 @@ void Simulation::wall_forces(bool update_history) {
         c.meff = p_.mass[i];
         c.mu = wall.mu;
         double sh[3] = {s0[i], s1[i], s2[i]};
-        const ContactOutput o = contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
+        const ContactOutput o = wall_contact_force<Law>(cp, c, sh, update_history, cfg_.dt);
         s0[i] = sh[0];
         s1[i] = sh[1];
         s2[i] = sh[2];

@@ -16,9 +16,12 @@ namespace forceline::ensemble {
 
 // Tripwire: a field added to RunProgress must be added to the checkpoint writer and reader
 // below (and to docs/FORMATS.md), or a resumed run would silently lose it. The simulation's
-// own state needs none: its writer and reader iterate core::SimulationState's field list.
+// state is written and read through its field list (core::SimulationState::for_each_field),
+// where a new member must be listed.
 static_assert(sizeof(RunProgress) == 128,
               "RunProgress changed: update ensemble/checkpoint_file.cpp");
+static_assert(sizeof(core::SimulationState) == 336,
+              "core::SimulationState changed: list the new member in its for_each_field");
 
 namespace {
 

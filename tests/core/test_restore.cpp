@@ -4,6 +4,8 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "core/deletion.hpp"
 #include "core/depositor.hpp"
@@ -140,4 +142,62 @@ TEST_CASE("a state whose neighbour list is not a half list over its rows is refu
   s = good;
   s.rows.s1.pop_back();
   refused(s, "shear history and pair list of different lengths");
+}
+
+namespace {
+// Records where each field of a SimulationState's list lives, and its name.
+struct FieldAddresses {
+  std::vector<const void*> where;
+  std::vector<std::string> names;
+  template <class T>
+  void attribute(const char* name, const T& v) {
+    add(name, &v);
+  }
+  template <class V>
+  void per_particle(const char* group, const char* name, const V& v) {
+    add(std::string(group) + "/" + name, &v);
+  }
+  template <class V>
+  void dataset(const char* group, const char* name, const V& v) {
+    add(std::string(group) + "/" + name, &v);
+  }
+  void walls(const char* group, const std::vector<core::Wall>& v) { add(group, &v); }
+  template <class V>
+  void per_wall(const char* group, const char* prefix, const V& v, std::size_t) {
+    add(std::string(group) + "/" + prefix, &v);
+  }
+  void add(const std::string& name, const void* p) {
+    names.push_back(name);
+    where.push_back(p);
+  }
+};
+}  // namespace
+
+TEST_CASE("a SimulationState's field list names every member once, in the checkpoint's order") {
+  // the checkpoint writer and reader iterate this list: a member left out of it would be
+  // lost by a resumed run (NeighborRows::live and image are derived on restore)
+  const core::SimulationState s;
+  FieldAddresses f;
+  s.for_each_field(f);
+  const std::vector<const void*> members = {
+      &s.step,         &s.time,         &s.force_rebuild, &s.setup_done, &s.prev_index,
+      &s.rows.offsets, &s.rows.j,       &s.rows.s0,       &s.rows.s1,    &s.rows.s2,
+      &s.reference[0], &s.reference[1], &s.reference[2],  &s.walls,      &s.wall_shear};
+  CHECK(f.where == members);
+  const std::vector<std::string> names = {"step",
+                                          "time",
+                                          "force_rebuild",
+                                          "setup_done",
+                                          "/prev_index",
+                                          "neighbors/offsets",
+                                          "neighbors/j",
+                                          "neighbors/s0",
+                                          "neighbors/s1",
+                                          "neighbors/s2",
+                                          "neighbors/reference_x",
+                                          "neighbors/reference_y",
+                                          "neighbors/reference_z",
+                                          "walls",
+                                          "walls/shear_"};
+  CHECK(f.names == names);
 }
