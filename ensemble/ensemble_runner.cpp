@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "io/json_reader.hpp"
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/progress_display.hpp"
 #include "ensemble/run_realisation.hpp"
 #include "ensemble/state_file.hpp"

@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
+#include "core/deletion.hpp"
+#include "core/depositor.hpp"
 #include "core/simulation.hpp"
 #include "io/json_reader.hpp"
 

@@ -1,5 +1,7 @@
 #include "ensemble/realisation_runner.hpp"
 
+#include "core/static_state.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>

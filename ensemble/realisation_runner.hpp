@@ -6,14 +6,16 @@
 #include <functional>
 #include <string>
 
-#include "core/deposition.hpp"
+#include "core/bumpy_wall.hpp"
+#include "core/deletion.hpp"
+#include "core/depositor.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/experiment.hpp"
 
 namespace forceline::ensemble {
 
 // The progress of one realisation, enough to resume it bitwise (with the simulation's
-// particles and DynamicState, and the depositor's state).
+// particles and SimulationState, and the depositor's state).
 struct RunProgress {
   int stage = 0;  // 0: deposit; 1..: lift stages, then final static
   bool lifting = false;

@@ -9,6 +9,7 @@
 
 #include "io/json_reader.hpp"
 #include "ensemble/measures.hpp"
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/realisation_folder.hpp"
 #include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"

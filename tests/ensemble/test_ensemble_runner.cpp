@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/ensemble_runner.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"

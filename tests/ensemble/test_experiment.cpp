@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 
+#include "ensemble/checkpoint_file.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
