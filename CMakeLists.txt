@@ -60,6 +60,7 @@ add_custom_target(forceline_git_revision
 
 add_subdirectory(core)
 add_subdirectory(ensemble)
+add_subdirectory(interop)
 add_subdirectory(closure)
 add_subdirectory(apps)
 if(FORCELINE_BUILD_BENCH)

@@ -9,13 +9,13 @@
 
 #include "apps/cli.hpp"
 #include "apps/verbs.hpp"
-#include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/shear_history.hpp"
 #include "core/simulation.hpp"
 #include "ensemble/json_reader.hpp"
-#include "ensemble/lammps_import.hpp"
 #include "ensemble/model_config.hpp"
+#include "interop/lammps_dump.hpp"
+#include "interop/lammps_import.hpp"
 
 namespace forceline::apps {
 
@@ -98,7 +98,7 @@ int verb_advance(const Args& args) {
   core::Particles particles;
   std::string source;
   std::string contacts = o.contacts, lammps_input = o.lammps_input;
-  std::optional<ensemble::LammpsScript> script;
+  std::optional<interop::LammpsScript> script;
   std::optional<ensemble::ParticleState> imported;  // with --contacts: the network
   if (!o.in.empty() || (r.has("initial") && r.json().at("initial").contains("dump"))) {
     std::string dump = o.in;
@@ -128,12 +128,12 @@ int verb_advance(const Args& args) {
       throw std::invalid_argument("--lammps-input names the columns of --contacts: give both");
     if (!contacts.empty()) {
       // the state with its contact network: the tangential forces give the shear history
-      if (!lammps_input.empty()) script = ensemble::read_lammps_script(lammps_input);
-      ensemble::LammpsImportOptions io;
+      if (!lammps_input.empty()) script = interop::read_lammps_script(lammps_input);
+      interop::LammpsImportOptions io;
       io.frozen_types = frozen;
       io.script = script ? &*script : nullptr;
       io.assume_static = true;  // the last frame of the dump, and the contacts of its timestep
-      imported = ensemble::import_lammps(dump, contacts, io);
+      imported = interop::import_lammps(dump, contacts, io);
       if (imported->walls.size() != cfg.walls.size())
         throw std::invalid_argument(
             contacts + ": the state has " + std::to_string(imported->walls.size()) +
@@ -141,9 +141,9 @@ int verb_advance(const Args& args) {
             std::to_string(cfg.walls.size()) + ": their shear histories cannot be matched");
       particles = imported->particles;
     } else {
-      const auto frames = core::read_dump(dump);
+      const auto frames = interop::read_dump(dump);
       if (frames.empty()) throw std::runtime_error(dump + ": dump file has no frame");
-      particles = core::particles_from_frame(frames.back(), dump, frozen);
+      particles = interop::particles_from_frame(frames.back(), dump, frozen);
     }
     source = dump;
   } else {
@@ -229,7 +229,7 @@ int verb_advance(const Args& args) {
       sim.kinetic_energy() / std::max<double>(1.0, static_cast<double>(sim.mobile_count())));
   std::fputs(sim.timers().table().c_str(), stdout);
   if (!out.empty()) {
-    core::write_dump_file(out, sim.particles(), sim.config().box, sim.step_count());
+    interop::write_dump_file(out, sim.particles(), sim.config().box, sim.step_count());
     std::printf("wrote %s\n", out.c_str());
   }
   return 0;

@@ -10,9 +10,9 @@
 
 #include "apps/cli.hpp"
 #include "apps/verbs.hpp"
-#include "core/lammps_dump.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/measures.hpp"
+#include "interop/lammps_dump.hpp"
 
 namespace forceline::apps {
 
@@ -77,7 +77,7 @@ int verb_deposit(const Args& args) {
   std::fputs(ensemble::format_packing(e, report).c_str(), stdout);
   std::fputs(sim.timers().table().c_str(), stdout);
   if (!out.empty()) {
-    core::write_dump_file(out, p, sim.config().box, sim.step_count());
+    interop::write_dump_file(out, p, sim.config().box, sim.step_count());
     std::printf("wrote %s\n", out.c_str());
   }
   return res.is_static ? 0 : 3;

@@ -11,7 +11,7 @@
 #include "apps/cli.hpp"
 #include "apps/verbs.hpp"
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/lammps_import.hpp"
+#include "interop/lammps_import.hpp"
 
 namespace forceline::apps {
 
@@ -59,7 +59,7 @@ bool is_integer(const std::string& s) {
 
 int verb_import_lammps(const Args& args) {
   std::string atoms, contacts, out, script_path, experiment_path;
-  ensemble::LammpsImportOptions opt;
+  interop::LammpsImportOptions opt;
   std::optional<std::int64_t> realisation;
   ArgCursor c(args, "import-lammps");
   while (c.next()) {
@@ -113,8 +113,8 @@ int verb_import_lammps(const Args& args) {
   const bool in_ensemble = std::regex_match(parent, m, std::regex("realisation_([0-9]+)"));
   opt.realisation = realisation ? *realisation : in_ensemble ? std::stoll(m[1].str()) : 0;
 
-  std::optional<ensemble::LammpsScript> script;
-  if (!script_path.empty()) script = ensemble::read_lammps_script(script_path);
+  std::optional<interop::LammpsScript> script;
+  if (!script_path.empty()) script = interop::read_lammps_script(script_path);
   std::optional<ensemble::Experiment> e;
   if (!experiment_path.empty()) e = ensemble::read_experiment(experiment_path);
   opt.script = script ? &*script : nullptr;
@@ -131,8 +131,8 @@ int verb_import_lammps(const Args& args) {
     }
   }
 
-  ensemble::LammpsImportReport rep;
-  const ensemble::ParticleState st = ensemble::import_lammps(atoms, contacts, opt, &rep);
+  interop::LammpsImportReport rep;
+  const ensemble::ParticleState st = interop::import_lammps(atoms, contacts, opt, &rep);
   if (!out_path.parent_path().empty()) fs::create_directories(out_path.parent_path());
   ensemble::write_state(out, st);
 

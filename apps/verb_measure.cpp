@@ -13,6 +13,7 @@
 #include "ensemble/experiment.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/state_file.hpp"
+#include "interop/dump_simulation.hpp"
 
 namespace forceline::apps {
 
@@ -112,7 +113,7 @@ int verb_measure(const Args& args) {
     step = st.step;
   }
   core::Simulation sim = state_file ? core::Simulation(e.model, st.particles)
-                                    : ensemble::simulation_from_dump(e, dump, frozen, &step);
+                                    : interop::simulation_from_dump(e, dump, frozen, &step);
   const auto report = ensemble::measure_packing(e, sim);
   const double ke = report.mobile ? sim.kinetic_energy() / static_cast<double>(report.mobile) : 0.0;
   std::printf("%s measured with experiment %s (%s step %lld)\n", dump.c_str(), e.name.c_str(),

@@ -4,7 +4,7 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cp
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE forceline::ensemble forceline::core forceline::closure nlohmann_json::nlohmann_json)
+  target_link_libraries(${name} PRIVATE forceline::interop forceline::ensemble forceline::core forceline::closure nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE FORCELINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
 

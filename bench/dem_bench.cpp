@@ -38,9 +38,9 @@
 #include <vector>
 
 #include "core/deposition.hpp"
-#include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/simulation.hpp"
+#include "interop/lammps_dump.hpp"
 
 namespace fc = forceline::core;
 using json = nlohmann::json;
@@ -272,9 +272,9 @@ bool load_cached(const Options& o, const std::string& key, fc::Particles& p, dou
   if (o.quick) return false;
   const std::string path = cache_path(o, key);
   if (!std::filesystem::exists(path)) return false;
-  const auto frames = fc::read_dump(path);
+  const auto frames = forceline::interop::read_dump(path);
   if (frames.empty()) return false;
-  p = fc::particles_from_frame(frames.back(), path);
+  p = forceline::interop::particles_from_frame(frames.back(), path);
   ke = static_cast<double>(frames.back().timestep) * 1e-20;  // KE stored in the timestep
   return true;
 }
@@ -283,8 +283,8 @@ void store_cached(const Options& o, const std::string& key, const fc::Particles&
                   const fc::Box& box, double ke) {
   if (o.quick) return;
   // the timestep field carries KE * 1e20 so the cache documents how settled it was
-  fc::write_dump_file(cache_path(o, key), p, box,
-                      static_cast<std::int64_t>(std::min(ke * 1e20, 9e18)));
+  forceline::interop::write_dump_file(cache_path(o, key), p, box,
+                                      static_cast<std::int64_t>(std::min(ke * 1e20, 9e18)));
 }
 
 // Case 1: ~6000 polydisperse spheres, periodic 20 x 20 (16 x 16 sites a layer, 24 layers).

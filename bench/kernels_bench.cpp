@@ -18,10 +18,10 @@
 
 #include "core/cell_grid.hpp"
 #include "core/contact_model.hpp"
-#include "core/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/simulation.hpp"
+#include "interop/lammps_dump.hpp"
 
 namespace fc = forceline::core;
 
@@ -81,8 +81,8 @@ int main(int argc, char** argv) {
   fc::Particles p;
   fc::SimulationConfig cfg;
   if (!quick && std::filesystem::exists(state)) {
-    const auto frames = fc::read_dump(state);
-    p = fc::particles_from_frame(frames.back(), state);
+    const auto frames = forceline::interop::read_dump(state);
+    p = forceline::interop::particles_from_frame(frames.back(), state);
     double zmax = 0;
     for (std::size_t i = 0; i < p.size(); ++i) zmax = std::max(zmax, p.z[i] + p.radius[i]);
     cfg = bed_config(frames.back().box.length(0), zmax + 2);

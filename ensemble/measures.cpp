@@ -6,8 +6,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include "core/lammps_dump.hpp"
-
 namespace forceline::ensemble {
 
 std::vector<SurfacePoint> free_surface(const core::Particles& p, bool axisymmetric, double ax,
@@ -167,16 +165,6 @@ std::string format_packing(const Experiment& e, const PackingReport& r) {
     out += buf;
   }
   return out;
-}
-
-core::Simulation simulation_from_dump(const Experiment& e, const std::string& dump,
-                                      const std::vector<int>& frozen_types,
-                                      std::int64_t* timestep) {
-  const auto frames = core::read_dump(dump);
-  if (frames.empty()) throw std::runtime_error(dump + ": no frame in the dump");
-  const auto& f = frames.back();
-  if (timestep) *timestep = f.timestep;
-  return core::Simulation(e.model, core::particles_from_frame(f, dump, frozen_types));
 }
 
 }  // namespace forceline::ensemble

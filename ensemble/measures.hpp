@@ -48,8 +48,8 @@ double solid_fraction(const core::Particles& p, bool planar, double axis_x, doub
 
 // The measures of a packing as one experiment defines them: the solid fraction in a probe
 // (centres within 0.3 R of the axis, a slab |x - axis_x| < 0.3 R over the period where y is
-// periodic (the 3-D silo of rectangular section), from 2 d_p above the base's reference plane to 2 d_p
-// below the lowest point of the free surface inside 0.3 R; 1 d_p margins where that point is
+// periodic (the 3-D silo of rectangular section), from 2 d_p above the base's reference plane to 2
+// d_p below the lowest point of the free surface inside 0.3 R; 1 d_p margins where that point is
 // less than 7 d_p above the base; NaN where the band is under 1.5 d_p), the coordination
 // and, for piles, the angle of repose with R the deletion radius (else the packing's extent).
 struct PackingReport {
@@ -69,13 +69,5 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim);
 
 // The report's lines (fraction, coordination, angle of repose), as both verbs print them.
 std::string format_packing(const Experiment& e, const PackingReport& r);
-
-// A simulation with the experiment's model (box, walls, contact law) around the particles of
-// the last frame of a LAMMPS dump; atoms of `frozen_types` are the frozen bodies. The frame's
-// timestep goes to *timestep when given. No shear history: the tangential forces of the
-// first evaluation are zero, the contact network (overlaps) is exact.
-core::Simulation simulation_from_dump(const Experiment& e, const std::string& dump,
-                                      const std::vector<int>& frozen_types,
-                                      std::int64_t* timestep = nullptr);
 
 }  // namespace forceline::ensemble

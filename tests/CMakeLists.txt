@@ -19,7 +19,11 @@ forceline_test_suite(test_core core forceline::core)
 forceline_test_suite(test_closure closure forceline::closure)
 # the fuzz regression replay (test_fuzz_regressions.cpp) drives the closure reader too
 # and counts the HDF5 objects left open after each damaged input (libhdf5 directly)
-forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::closure hdf5::hdf5)
+# test_measure reads a packing back from a LAMMPS dump (interop's reader)
+forceline_test_suite(test_ensemble ensemble forceline::ensemble forceline::interop forceline::closure
+                     hdf5::hdf5)
+# LAMMPS in and out: dumps, input scripts, the import, and the runs against `lmp` itself
+forceline_test_suite(test_interop interop forceline::interop)
 # a ctest entry whose name matches no test case fails (tests/doctest_main.cpp) rather than
 # passing with nothing run; the message is printed only on that failure
 if(TARGET test_core)
@@ -43,4 +47,8 @@ set_tests_properties(forceline_version_names_head PROPERTIES SKIP_REGULAR_EXPRES
 # the ensemble tests run the forceline binary (kill/resume, corrupt files)
 if(TARGET test_ensemble)
   add_dependencies(test_ensemble forceline)
+endif()
+# and so do the import's (forceline import-lammps, analyse)
+if(TARGET test_interop)
+  add_dependencies(test_interop forceline)
 endif()

@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "core/lammps_dump.hpp"
 #include "core/simulation.hpp"
+#include "interop/lammps_dump.hpp"
 
 namespace forceline::test::lammps {
 
@@ -190,7 +190,7 @@ inline std::string tail_of_file(const std::string& path, std::size_t chars) {
   return s.size() > chars ? s.substr(s.size() - chars) : s;
 }
 
-inline Frame frame_from_dump(const core::DumpFrame& f, const std::string& file) {
+inline Frame frame_from_dump(const interop::DumpFrame& f, const std::string& file) {
   static const char* cols[3 * kQuantities] = {"x",  "y",      "z",      "vx",     "vy",
                                               "vz", "omegax", "omegay", "omegaz", "fx",
                                               "fy", "fz",     "tqx",    "tqy",    "tqz"};
@@ -231,7 +231,7 @@ inline std::vector<Frame> run_lammps(const Run& run, const std::string& lmp) {
   run_lmp(lmp, dir, "in.test");
   const std::string dump = dir.path() + "/dump.out";
   std::vector<Frame> frames;
-  for (const auto& f : core::read_dump(dump)) frames.push_back(frame_from_dump(f, dump));
+  for (const auto& f : interop::read_dump(dump)) frames.push_back(frame_from_dump(f, dump));
   return frames;
 }
 

@@ -7,10 +7,11 @@
 #include <cstring>
 #include <filesystem>
 
-#include "core/lammps_dump.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/state_file.hpp"
 #include "ensemble_support.hpp"
+#include "interop/dump_simulation.hpp"
+#include "interop/lammps_dump.hpp"
 
 using namespace forceline;
 
@@ -97,16 +98,16 @@ TEST_CASE("a packing read from a dump measures the same as in memory") {
   CHECK(a.solid_fraction > 0.3);
 
   const std::string dump = dir + "/packing.dump";
-  core::write_dump_file(dump, p, e.model.box, 1234);
+  interop::write_dump_file(dump, p, e.model.box, 1234);
   std::int64_t step = 0;
-  core::Simulation back = ensemble::simulation_from_dump(e, dump, {2}, &step);
+  core::Simulation back = interop::simulation_from_dump(e, dump, {2}, &step);
   CHECK(step == 1234);
   const auto b = ensemble::measure_packing(e, back);
   check_same(a, b);
   CHECK(ensemble::format_packing(e, a) == ensemble::format_packing(e, b));
 
   SUBCASE("without the frozen type the base counts as grains") {
-    core::Simulation all_mobile = ensemble::simulation_from_dump(e, dump, {7});
+    core::Simulation all_mobile = interop::simulation_from_dump(e, dump, {7});
     const auto c = ensemble::measure_packing(e, all_mobile);
     CHECK(c.frozen == 0);
     CHECK(c.mobile == p.size());

@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "ensemble/lammps_import.hpp"
+#include "ensemble/ensemble_support.hpp"
 #include "ensemble/reducers/analysis.hpp"
-#include "ensemble_support.hpp"
+#include "interop/lammps_import.hpp"
 #include "lammps_support.hpp"
 
 using namespace forceline;
@@ -37,7 +37,7 @@ struct Named {
   }
 };
 Named last_frame(const std::string& path) {
-  const auto frames = core::read_dump(path);
+  const auto frames = interop::read_dump(path);
   REQUIRE(!frames.empty());
   const auto& f = frames.back();
   Named n;
@@ -141,12 +141,12 @@ TEST_CASE(
     CHECK(std::fabs(a["f_w[2]"][2]) > 0);  // tangential: the sphere slides
 
     // the importer puts them together: every atom's force is the sum of its contacts
-    const auto script = ensemble::read_lammps_script(dir.path() + "/in.two");
-    ensemble::LammpsImportOptions opt;
+    const auto script = interop::read_lammps_script(dir.path() + "/in.two");
+    interop::LammpsImportOptions opt;
     opt.script = &script;
-    ensemble::LammpsImportReport rep;
-    const auto st = ensemble::import_lammps(dir.path() + "/atoms.dump",
-                                            dir.path() + "/contacts.dump", opt, &rep);
+    interop::LammpsImportReport rep;
+    const auto st = interop::import_lammps(dir.path() + "/atoms.dump",
+                                           dir.path() + "/contacts.dump", opt, &rep);
     CHECK(rep.pairs == 1);
     CHECK(rep.wall_contacts == 1);
     CHECK(rep.has_forces);
@@ -189,13 +189,13 @@ TEST_CASE("LAMMPS: grains on fix wall/gran planes: wall loads imported, balances
         "dump_modify c format float %.17g\nrun 0\n";
   std::ofstream(dir.path() + "/in.walls") << in.str();
   lmp::run_lmp(exe, dir, "in.walls");
-  const auto script = ensemble::read_lammps_script(dir.path() + "/log.lammps");  // echoed input
-  ensemble::LammpsImportOptions opt;
+  const auto script = interop::read_lammps_script(dir.path() + "/log.lammps");  // echoed input
+  interop::LammpsImportOptions opt;
   opt.script = &script;
   opt.static_threshold = 1e300;  // a short settling: moving grains, the identities still hold
-  ensemble::LammpsImportReport rep;
+  interop::LammpsImportReport rep;
   const auto st =
-      ensemble::import_lammps(dir.path() + "/atoms.dump", dir.path() + "/contacts.dump", opt, &rep);
+      interop::import_lammps(dir.path() + "/atoms.dump", dir.path() + "/contacts.dump", opt, &rep);
   REQUIRE(st.walls.size() == 3);
   CHECK(st.walls[0].name == "sides_lo");
   CHECK(st.walls[1].name == "sides_hi");

@@ -15,16 +15,16 @@
 #include <string>
 #include <vector>
 
-#include "core/lammps_dump.hpp"
 #include "core/shear_history.hpp"
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/lammps_import.hpp"
+#include "ensemble/ensemble_support.hpp"
 #include "ensemble/reducers/analysis.hpp"
-#include "ensemble_support.hpp"
+#include "interop/lammps_dump.hpp"
+#include "interop/lammps_import.hpp"
 
 using namespace forceline;
-using ensemble::LammpsImportOptions;
-using ensemble::LammpsImportReport;
+using interop::LammpsImportOptions;
+using interop::LammpsImportReport;
 
 namespace {
 
@@ -113,10 +113,10 @@ Files write_case(const std::string& name, const Table& atoms, const Table& conta
 
 // The error message of an import, "" when it succeeds.
 std::string import_error(const Files& f, LammpsImportOptions opt,
-                         const ensemble::LammpsScript* script = nullptr) {
+                         const interop::LammpsScript* script = nullptr) {
   opt.script = script;
   try {
-    ensemble::import_lammps(f.atoms, f.contacts, opt);
+    interop::import_lammps(f.atoms, f.contacts, opt);
   } catch (const std::exception& e) {
     return e.what();
   }
@@ -173,13 +173,13 @@ TEST_CASE(
       {"p3", "fz", "patom2", "dist", "p1", "index", "fx", "patom1", "p2", "fy", "p4"});
   const Files f = write_case("permuted", atoms, contacts);
   LammpsImportReport rep;
-  const auto s = ensemble::import_lammps(f.atoms, f.contacts, frozen_type_2(), &rep);
+  const auto s = interop::import_lammps(f.atoms, f.contacts, frozen_type_2(), &rep);
   check_four_atom_state(s, rep);
   CHECK(s.is_static);  // --assume-static: the dump has no velocities
   // the same from the natural order
   const Files g = write_case("natural", atoms_table(), contacts_table());
   LammpsImportReport rep2;
-  check_four_atom_state(ensemble::import_lammps(g.atoms, g.contacts, frozen_type_2(), &rep2), rep2);
+  check_four_atom_state(interop::import_lammps(g.atoms, g.contacts, frozen_type_2(), &rep2), rep2);
 }
 
 TEST_CASE("import-lammps parser: c_ID[k] columns are named by the computes of the input script") {
@@ -195,13 +195,13 @@ TEST_CASE("import-lammps parser: c_ID[k] columns are named by the computes of th
       "fix 1 base freeze\n"
       "fix g all gravity 1.0 vector 0 0 -1\n";
   const Files f = write_case("computes", atoms_table(), c, script);
-  const auto sc = ensemble::read_lammps_script(f.script);
+  const auto sc = interop::read_lammps_script(f.script);
   LammpsImportOptions o;
   o.assume_static = true;
   o.script = &sc;
   LammpsImportReport rep;
   // frozen atoms: the group of fix freeze (ids 3:4), the default with a script
-  check_four_atom_state(ensemble::import_lammps(f.atoms, f.contacts, o, &rep), rep);
+  check_four_atom_state(interop::import_lammps(f.atoms, f.contacts, o, &rep), rep);
 
   SUBCASE("without the script the error names the compute and the option") {
     const std::string e = import_error(f, frozen_type_2());
@@ -211,7 +211,7 @@ TEST_CASE("import-lammps parser: c_ID[k] columns are named by the computes of th
     CHECK(e.find("--lammps-input") != std::string::npos);
   }
   SUBCASE("a compute with fewer values than the header asks for") {
-    const auto short_script = ensemble::parse_lammps_script(
+    const auto short_script = interop::parse_lammps_script(
         "compute pl all property/local patom1 patom2\ncompute pp all pair/local dist fx fy\n",
         "short.in");
     const std::string e = import_error(f, frozen_type_2(), &short_script);
@@ -219,14 +219,13 @@ TEST_CASE("import-lammps parser: c_ID[k] columns are named by the computes of th
     CHECK(e.find("short.in:2") != std::string::npos);
   }
   SUBCASE("frozen by a group given by type") {
-    const auto by_type =
-        ensemble::parse_lammps_script(script + "group walls type <> 2 3\n", "t.in");
+    const auto by_type = interop::parse_lammps_script(script + "group walls type <> 2 3\n", "t.in");
     LammpsImportOptions q;
     q.assume_static = true;
     q.frozen_group = "walls";
     q.script = &by_type;
     LammpsImportReport r2;
-    check_four_atom_state(ensemble::import_lammps(f.atoms, f.contacts, q, &r2), r2);
+    check_four_atom_state(interop::import_lammps(f.atoms, f.contacts, q, &r2), r2);
   }
 }
 
@@ -302,7 +301,7 @@ TEST_CASE("import-lammps parser: a pair with a force whose overlap the digits lo
   contacts.rows[0] = {1, 2, 1.0, -1e-3, 0, 0, 0, 1e-4, 0, 1e-4};
   const Files f = write_case("lost_overlap", atoms, contacts);
   LammpsImportReport rep;
-  const auto s = ensemble::import_lammps(f.atoms, f.contacts, frozen_type_2(), &rep);
+  const auto s = interop::import_lammps(f.atoms, f.contacts, frozen_type_2(), &rep);
   CHECK(rep.pairs == 2);
   CHECK(rep.not_touching == 1);  // (1, 4): no force
   REQUIRE(s.contacts.size() == 2);
@@ -322,12 +321,12 @@ TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of 
       "fix w all wall/gran hooke/history 2e5 NULL 50 NULL 0.3 0 zplane -2 3 contacts\n"
       "fix g all gravity 1 vector 0 0 -1\n";
   const Files f = write_case("walls", atoms, contacts, script);
-  const auto sc = ensemble::read_lammps_script(f.script);
+  const auto sc = interop::read_lammps_script(f.script);
   LammpsImportOptions o;
   o.assume_static = true;
   o.script = &sc;
   LammpsImportReport rep;
-  const auto s = ensemble::import_lammps(f.atoms, f.contacts, o, &rep);
+  const auto s = interop::import_lammps(f.atoms, f.contacts, o, &rep);
   CHECK(rep.wall_contacts == 2);
   REQUIRE(s.walls.size() == 2);
   CHECK(s.walls[0].name == "w_lo");
@@ -349,7 +348,7 @@ TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of 
   CHECK(s.wall_forces[0][2] == 2000);
 
   SUBCASE("a wall fix without the contacts keyword is refused") {
-    const auto no_contacts = ensemble::parse_lammps_script(
+    const auto no_contacts = interop::parse_lammps_script(
         "fix w all wall/gran hooke/history 2e5 NULL 50 NULL 0.3 0 zplane -2 3\n", "nc.in");
     const std::string e = import_error(f, {}, &no_contacts);
     CHECK(e.find("nc.in") != std::string::npos);
@@ -360,7 +359,7 @@ TEST_CASE("import-lammps parser: fix wall/gran contacts become wall contacts of 
     CHECK(e.find("f_w[1..8]") != std::string::npos);
   }
   SUBCASE("region walls are refused") {
-    const auto region = ensemble::parse_lammps_script(
+    const auto region = interop::parse_lammps_script(
         script + "fix r all wall/gran/region hooke/history 2e5 NULL 50 NULL 0.3 0 region box\n",
         "r.in");
     CHECK(import_error(f, {}, &region).find("wall/gran/region") != std::string::npos);
@@ -371,7 +370,7 @@ TEST_CASE("import-lammps: the documented LAMMPS example's experiment and input r
   const std::string dir = std::string(FORCELINE_SOURCE_DIR) + "/examples/lammps/";
   const auto e = ensemble::read_experiment(dir + "slot_silo.json");
   CHECK(e.geometry == "silo");
-  const auto s = ensemble::read_lammps_script(dir + "in.slot_silo");
+  const auto s = interop::read_lammps_script(dir + "in.slot_silo");
   CHECK(s.freeze_group == "bumpy");
   REQUIRE(s.gravity);
   CHECK(*s.gravity == 1.0);
@@ -386,13 +385,13 @@ TEST_CASE("import-lammps: the documented LAMMPS example's experiment and input r
 }
 
 TEST_CASE("import-lammps script reader: unreadable commands are named with file and line") {
-  CHECK_THROWS_WITH_AS(ensemble::parse_lammps_script("\n\nfix g all gravity 1 chute 20\n", "a.in"),
+  CHECK_THROWS_WITH_AS(interop::parse_lammps_script("\n\nfix g all gravity 1 chute 20\n", "a.in"),
                        doctest::Contains("a.in:3"), std::runtime_error);
-  CHECK_THROWS_WITH_AS(ensemble::parse_lammps_script(
+  CHECK_THROWS_WITH_AS(interop::parse_lammps_script(
                            "pair_style gran/hooke/history 2e5 NULL fifty NULL 0.5 0\n", "b.in"),
                        doctest::Contains("gamma_n"), std::runtime_error);
   // a line with a variable is left out (log.lammps echoes it again with the value)
-  const auto s = ensemble::parse_lammps_script(
+  const auto s = interop::parse_lammps_script(
       "variable k equal 2e5\npair_style gran/hooke/history ${k} NULL 50 NULL 0.5 0\n"
       "pair_style gran/hooke/history 2e5 NULL 50 NULL 0.5 0\n",
       "c.in");
@@ -464,7 +463,7 @@ TEST_CASE("a forceline state written as LAMMPS dumps and imported back gives the
   // Monte-Carlo walks follow the order of particles and contacts)
   ensemble::ParticleState ref = ensemble::read_state(ens.state);
   REQUIRE(ref.is_static);
-  ensemble::canonical_order(ref);
+  interop::canonical_order(ref);
   const std::string a = test::scratch("lammps_roundtrip_a_" + std::to_string(getpid()));
   const std::string b = test::scratch("lammps_roundtrip_b_" + std::to_string(getpid()));
   std::filesystem::create_directories(ensemble::realisation_dir(a, 0));
@@ -475,13 +474,13 @@ TEST_CASE("a forceline state written as LAMMPS dumps and imported back gives the
 
   const std::string atoms = b + "/atoms.dump", contacts = b + "/contacts.dump",
                     script = b + "/in.forceline";
-  ensemble::write_lammps_dumps(ref, e.model.contact, 1.0, atoms, contacts, script);
-  const auto sc = ensemble::read_lammps_script(script);
+  interop::write_lammps_dumps(ref, e.model.contact, 1.0, atoms, contacts, script);
+  const auto sc = interop::read_lammps_script(script);
   LammpsImportOptions opt;
   opt.script = &sc;  // the frozen base: its fix freeze group; the side walls: fix wall/gran
   opt.experiment = &e;
   LammpsImportReport rep;
-  const ensemble::ParticleState imp = ensemble::import_lammps(atoms, contacts, opt, &rep);
+  const ensemble::ParticleState imp = interop::import_lammps(atoms, contacts, opt, &rep);
   ensemble::write_state(state_b, imp);
 
   std::size_t frozen = 0, wall_contacts = 0;
@@ -565,13 +564,13 @@ TEST_CASE("the shear history rebuilt from tangential forces continues the run wi
 
   // through LAMMPS dumps, as a LAMMPS packing would come
   const std::string dir = test::scratch("lammps_shear_history");
-  ensemble::write_lammps_dumps(st, cfg.contact, 1.0, dir + "/atoms.dump", dir + "/contacts.dump",
-                               dir + "/in.forceline");
-  const auto sc = ensemble::read_lammps_script(dir + "/in.forceline");
+  interop::write_lammps_dumps(st, cfg.contact, 1.0, dir + "/atoms.dump", dir + "/contacts.dump",
+                              dir + "/in.forceline");
+  const auto sc = interop::read_lammps_script(dir + "/in.forceline");
   LammpsImportOptions opt;
   opt.script = &sc;
   opt.experiment = &ens.e;
-  const auto imp = ensemble::import_lammps(dir + "/atoms.dump", dir + "/contacts.dump", opt);
+  const auto imp = interop::import_lammps(dir + "/atoms.dump", dir + "/contacts.dump", opt);
 
   core::Simulation rebuilt(cfg, imp.particles);
   rebuilt.setup();

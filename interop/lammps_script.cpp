@@ -1,4 +1,4 @@
-#include "ensemble/lammps_script.hpp"
+#include "interop/lammps_script.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace forceline::ensemble {
+namespace forceline::interop {
 
 namespace {
 
@@ -304,4 +304,4 @@ LammpsScript read_lammps_script(const std::string& path) {
   return parse_lammps_script(text, path);
 }
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::interop

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace forceline::ensemble {
+namespace forceline::interop {
 
 struct LammpsCompute {
   std::string id, group, style;       // style: property/local, pair/local, ...
@@ -70,4 +70,4 @@ struct LammpsScript {
 LammpsScript parse_lammps_script(const std::string& text, const std::string& file);
 LammpsScript read_lammps_script(const std::string& path);
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::interop

@@ -14,12 +14,12 @@
 #include "core/particles.hpp"
 #include "core/simulation.hpp"
 
-namespace forceline::core {
+namespace forceline::interop {
 
 struct DumpFrame {
   std::int64_t timestep = 0;
   bool local = false;  // a `dump local` frame (ENTRIES) rather than atoms
-  Box box;
+  core::Box box;
   std::vector<std::string> columns;
   std::vector<std::vector<double>> values;  // values[column][atom or entry]
 
@@ -38,8 +38,8 @@ std::vector<DumpFrame> read_dump(const std::string& path);
 // Particles of one frame. Needs id, x y z and radius; type, velocities, omega, mass, forces
 // and torques are optional (mass defaults to the solid density 6/pi in reduced units:
 // m = d^3). Atoms of `frozen_types` are flagged frozen. Sorted by id.
-Particles particles_from_frame(const DumpFrame& f, const std::string& file,
-                               const std::vector<int>& frozen_types = {});
+core::Particles particles_from_frame(const DumpFrame& f, const std::string& file,
+                                     const std::vector<int>& frozen_types = {});
 
 // Per-atom columns written after the standard ones: name and one value per particle (in
 // the particles' order).
@@ -49,19 +49,20 @@ struct ExtraColumn {
 };
 
 // Writes one frame of the particles in id order.
-void write_dump(std::ostream& out, const Particles& p, const Box& box, std::int64_t timestep,
-                const std::vector<ExtraColumn>& extra = {});
-void write_dump_file(const std::string& path, const Particles& p, const Box& box,
+void write_dump(std::ostream& out, const core::Particles& p, const core::Box& box,
+                std::int64_t timestep, const std::vector<ExtraColumn>& extra = {});
+void write_dump_file(const std::string& path, const core::Particles& p, const core::Box& box,
                      std::int64_t timestep, const std::vector<ExtraColumn>& extra = {});
 
 // Writes the particle-particle contacts (j >= 0) as one `dump local` frame with the columns
 // patom1 patom2 dist fx fy fz p1 p2 p3 p4: the ids, |r_i - r_j|, the normal force on i and
 // the tangential force on i and its magnitude, what LAMMPS' gran/* pair styles give
 // (docs/LAMMPS_IMPORT.md). Wall contacts are per-atom columns of the atoms dump instead.
-void write_contact_dump(std::ostream& out, const Particles& p, const std::vector<Contact>& contacts,
-                        const Box& box, std::int64_t timestep);
-void write_contact_dump_file(const std::string& path, const Particles& p,
-                             const std::vector<Contact>& contacts, const Box& box,
+void write_contact_dump(std::ostream& out, const core::Particles& p,
+                        const std::vector<core::Contact>& contacts, const core::Box& box,
+                        std::int64_t timestep);
+void write_contact_dump_file(const std::string& path, const core::Particles& p,
+                             const std::vector<core::Contact>& contacts, const core::Box& box,
                              std::int64_t timestep);
 
-}  // namespace forceline::core
+}  // namespace forceline::interop

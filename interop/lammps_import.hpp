@@ -15,16 +15,17 @@
 #include <vector>
 
 #include "ensemble/experiment.hpp"
-#include "ensemble/lammps_script.hpp"
 #include "ensemble/state_file.hpp"
+#include "interop/lammps_script.hpp"
 
-namespace forceline::ensemble {
+namespace forceline::interop {
 
 struct LammpsImportOptions {
-  std::vector<int> frozen_types;           // atoms of these types are frozen
-  std::string frozen_group;                // or the atoms of this group of the script
-  const LammpsScript* script = nullptr;    // resolves c_ID[k] and f_ID[k]; walls, gravity, freeze
-  const Experiment* experiment = nullptr;  // geometry, dimension, gravity, static threshold
+  std::vector<int> frozen_types;         // atoms of these types are frozen
+  std::string frozen_group;              // or the atoms of this group of the script
+  const LammpsScript* script = nullptr;  // resolves c_ID[k] and f_ID[k]; walls, gravity, freeze
+  const ensemble::Experiment* experiment =
+      nullptr;                             // geometry, dimension, gravity, static threshold
   std::optional<std::int64_t> timestep;    // the frame (default: the atoms dump's last)
   std::optional<double> static_threshold;  // KE per mobile grain (default: experiment's, 1e-10)
   bool assume_static = false;              // a dump without velocities counts as static
@@ -49,20 +50,22 @@ struct LammpsImportReport {
 };
 
 // Throws std::runtime_error naming the file and the problem for bad input.
-ParticleState import_lammps(const std::string& atoms_path, const std::string& contacts_path,
-                            const LammpsImportOptions& opt, LammpsImportReport* report = nullptr);
+ensemble::ParticleState import_lammps(const std::string& atoms_path,
+                                      const std::string& contacts_path,
+                                      const LammpsImportOptions& opt,
+                                      LammpsImportReport* report = nullptr);
 
 // Particles in id order, pair contacts by (id_i, id_j), then wall contacts by (id, wall): the
 // same packing gives the same state whatever order LAMMPS listed it in (the Monte-Carlo walks
 // follow the order of particles and contacts).
-void canonical_order(ParticleState& s);
+void canonical_order(ensemble::ParticleState& s);
 
 // The inverse: the atoms dump (with f_WALL[1..8] per wall, as `fix wall/gran ... contacts`
 // writes them), the contacts dump (patom1 patom2 dist fx fy fz p1 p2 p3 p4) and a LAMMPS input
 // fragment with the commands those columns and the frozen particles come from (pair style,
 // walls, freeze group, gravity), which import_lammps reads as the script.
-void write_lammps_dumps(const ParticleState& s, const core::ContactParams& model, double gravity,
-                        const std::string& atoms_path, const std::string& contacts_path,
-                        const std::string& script_path);
+void write_lammps_dumps(const ensemble::ParticleState& s, const core::ContactParams& model,
+                        double gravity, const std::string& atoms_path,
+                        const std::string& contacts_path, const std::string& script_path);
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::interop

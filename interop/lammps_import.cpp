@@ -1,4 +1,4 @@
-#include "ensemble/lammps_import.hpp"
+#include "interop/lammps_import.hpp"
 
 #include <algorithm>
 #include <array>
@@ -8,14 +8,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/lammps_dump.hpp"
 #include "core/neighbor_list.hpp"
+#include "interop/lammps_dump.hpp"
 
-namespace forceline::ensemble {
+namespace forceline::interop {
 
 namespace {
-
-using core::DumpFrame;
 
 [[noreturn]] void fail(const std::string& file, const std::string& what) {
   throw std::runtime_error(file + ": " + what);
@@ -203,13 +201,14 @@ std::string describe(const core::Wall& w) {
 
 }  // namespace
 
-ParticleState import_lammps(const std::string& atoms_path, const std::string& contacts_path,
-                            const LammpsImportOptions& opt, LammpsImportReport* report) {
+ensemble::ParticleState import_lammps(const std::string& atoms_path,
+                                      const std::string& contacts_path,
+                                      const LammpsImportOptions& opt, LammpsImportReport* report) {
   LammpsImportReport local_report;
   LammpsImportReport& rep = report ? *report : local_report;
   rep = LammpsImportReport{};
   const LammpsScript* script = opt.script;
-  const Experiment* exp = opt.experiment;
+  const ensemble::Experiment* exp = opt.experiment;
   if (script) {
     if (script->units != "lj")
       fail(script->file, "units " + script->units +
@@ -227,14 +226,14 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
   }
 
   // ---- atoms ----
-  const auto atom_frames = core::read_dump(atoms_path);
+  const auto atom_frames = read_dump(atoms_path);
   const DumpFrame& af = pick_frame(atom_frames, atoms_path, opt.timestep, false);
   rep.timestep = af.timestep;
   if (!opt.frozen_types.empty() && !opt.frozen_group.empty())
     throw std::invalid_argument("give frozen particles by type or by group, not both");
   if (!opt.frozen_types.empty() && af.column("type") < 0)
     fail(atoms_path, "dump has no column 'type' (needed to find the frozen types)");
-  core::Particles p = core::particles_from_frame(af, atoms_path, opt.frozen_types);
+  core::Particles p = particles_from_frame(af, atoms_path, opt.frozen_types);
   const std::size_t n = p.size();
   rep.atoms = n;
   {
@@ -315,7 +314,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
   // ---- contacts between particles ----
   std::vector<core::Contact> contacts;
   {
-    const auto frames = core::read_dump(contacts_path);
+    const auto frames = read_dump(contacts_path);
     const DumpFrame& cf = pick_frame(frames, contacts_path, af.timestep, true);
     const auto kw = contact_keywords(cf, contacts_path, script);
     const auto* id1 = contact_column(cf, kw, "patom1", contacts_path, true);
@@ -579,7 +578,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
   const double threshold = opt.static_threshold ? *opt.static_threshold
                            : exp                ? exp->static_threshold
                                                 : 1e-10;
-  ParticleState st;
+  ensemble::ParticleState st;
   std::ostringstream msg;
   msg << "imported from LAMMPS (" << atoms_path << ", " << contacts_path << ", timestep "
       << af.timestep << "): ";
@@ -631,7 +630,7 @@ ParticleState import_lammps(const std::string& atoms_path, const std::string& co
   return st;
 }
 
-void canonical_order(ParticleState& s) {
+void canonical_order(ensemble::ParticleState& s) {
   auto& p = s.particles;
   const std::size_t n = p.size();
   std::vector<std::int32_t> order(n);
@@ -690,9 +689,9 @@ std::string id_sequences(std::vector<std::int64_t> ids) {
 
 }  // namespace
 
-void write_lammps_dumps(const ParticleState& s, const core::ContactParams& model, double gravity,
-                        const std::string& atoms_path, const std::string& contacts_path,
-                        const std::string& script_path) {
+void write_lammps_dumps(const ensemble::ParticleState& s, const core::ContactParams& model,
+                        double gravity, const std::string& atoms_path,
+                        const std::string& contacts_path, const std::string& script_path) {
   const auto& p = s.particles;
   const std::size_t n = p.size();
   std::ostringstream in;
@@ -708,7 +707,7 @@ void write_lammps_dumps(const ParticleState& s, const core::ContactParams& model
   if (!frozen_ids.empty())
     in << "group frozen id " << id_sequences(frozen_ids) << "\nfix freeze frozen freeze\n";
   in << "fix gravity all gravity " << fmt(gravity) << " vector 0 0 -1\n";
-  std::vector<core::ExtraColumn> extra;
+  std::vector<ExtraColumn> extra;
   std::vector<std::string> ids;
   for (std::size_t w = 0; w < s.walls.size(); ++w) {
     const core::Wall& wall = s.walls[w];
@@ -746,9 +745,9 @@ void write_lammps_dumps(const ParticleState& s, const core::ContactParams& model
       extra.push_back({"f_" + id + "[" + std::to_string(k + 1) + "]",
                        std::move(col[static_cast<std::size_t>(k)])});
   }
-  core::write_dump_file(atoms_path, p, s.box, s.step, extra);
-  core::write_contact_dump_file(contacts_path, p, s.contacts, s.box, s.step);
-  write_text_atomically(script_path, in.str());
+  write_dump_file(atoms_path, p, s.box, s.step, extra);
+  write_contact_dump_file(contacts_path, p, s.contacts, s.box, s.step);
+  ensemble::write_text_atomically(script_path, in.str());
 }
 
-}  // namespace forceline::ensemble
+}  // namespace forceline::interop

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/lammps_dump.hpp"
 #include "core_support.hpp"
+#include "interop/lammps_dump.hpp"
 
 using namespace forceline;
 
@@ -20,14 +20,14 @@ TEST_CASE("dump written and read back is bitwise the same state") {
   box.hi = {6, 5, 9.25};
   box.periodic = {true, false, false};
   const auto path = std::filesystem::temp_directory_path() / "forceline_dump_test.dump";
-  core::write_dump_file(path.string(), p, box, 42);
-  const auto frames = core::read_dump(path.string());
+  interop::write_dump_file(path.string(), p, box, 42);
+  const auto frames = interop::read_dump(path.string());
   REQUIRE(frames.size() == 1);
   CHECK(frames[0].timestep == 42);
   CHECK(frames[0].box.periodic[0]);
   CHECK(!frames[0].box.periodic[1]);
   CHECK(frames[0].box.hi[2] == 9.25);
-  const core::Particles q = core::particles_from_frame(frames[0], path.string(), {2});
+  const core::Particles q = interop::particles_from_frame(frames[0], path.string(), {2});
   REQUIRE(q.size() == p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
     CHECK(q.id[i] == p.id[i]);
@@ -49,7 +49,7 @@ TEST_CASE("a truncated dump is rejected with the file and line") {
          "ITEM: ATOMS id x y z radius\n1 0 0 0 0.5\n2 0.5 0.5 0.5 0.5\n";
   }
   try {
-    core::read_dump(path.string());
+    interop::read_dump(path.string());
     FAIL("no error");
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();

@@ -1,4 +1,4 @@
-#include "core/lammps_dump.hpp"
+#include "interop/lammps_dump.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "core/neighbor_list.hpp"
 
-namespace forceline::core {
+namespace forceline::interop {
 
 int DumpFrame::column(const std::string& name) const {
   for (std::size_t c = 0; c < columns.size(); ++c)
@@ -101,8 +101,8 @@ std::vector<DumpFrame> read_dump(const std::string& path) {
   return frames;
 }
 
-Particles particles_from_frame(const DumpFrame& f, const std::string& file,
-                               const std::vector<int>& frozen_types) {
+core::Particles particles_from_frame(const DumpFrame& f, const std::string& file,
+                                     const std::vector<int>& frozen_types) {
   const auto& id = f.require("id", file);
   const std::size_t n = f.atoms();
   std::vector<std::size_t> order(n);
@@ -123,7 +123,7 @@ Particles particles_from_frame(const DumpFrame& f, const std::string& file,
                             "fx", "fy", "fz", "tqx",    "tqy",    "tqz"};
   const std::vector<double>* vel[12];
   for (int k = 0; k < 12; ++k) vel[k] = col(vnames[k]);
-  Particles p;
+  core::Particles p;
   p.reserve(n);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t a = order[k];
@@ -134,7 +134,8 @@ Particles particles_from_frame(const DumpFrame& f, const std::string& file,
     const int t = type ? static_cast<int>((*type)[a]) : 1;
     const double m = mass ? (*mass)[a] : 8.0 * r * r * r;  // rho_s = 6/pi: m = d^3
     std::uint32_t fl = 0;
-    if (std::find(frozen_types.begin(), frozen_types.end(), t) != frozen_types.end()) fl |= kFrozen;
+    if (std::find(frozen_types.begin(), frozen_types.end(), t) != frozen_types.end())
+      fl |= core::kFrozen;
     const std::size_t i = p.add(static_cast<std::int64_t>(id[a]), x[a], y[a], z[a], r, m, t, fl);
     std::vector<double>* dst[12] = {&p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz,
                                     &p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz};
@@ -147,7 +148,7 @@ Particles particles_from_frame(const DumpFrame& f, const std::string& file,
 namespace {
 
 // The frame header both dumps share: timestep, count, box.
-void write_header(std::ostream& out, const char* count_item, std::size_t n, const Box& box,
+void write_header(std::ostream& out, const char* count_item, std::size_t n, const core::Box& box,
                   std::int64_t timestep) {
   out << "ITEM: TIMESTEP\n"
       << timestep << "\nITEM: " << count_item << "\n"
@@ -179,8 +180,8 @@ void write_file(const std::string& path, const char* what, F&& fill) {
 
 }  // namespace
 
-void write_dump(std::ostream& out, const Particles& p, const Box& box, std::int64_t timestep,
-                const std::vector<ExtraColumn>& extra) {
+void write_dump(std::ostream& out, const core::Particles& p, const core::Box& box,
+                std::int64_t timestep, const std::vector<ExtraColumn>& extra) {
   const std::size_t n = p.size();
   for (const auto& e : extra)
     if (e.values.size() != n)
@@ -213,14 +214,15 @@ void write_dump(std::ostream& out, const Particles& p, const Box& box, std::int6
   }
 }
 
-void write_dump_file(const std::string& path, const Particles& p, const Box& box,
+void write_dump_file(const std::string& path, const core::Particles& p, const core::Box& box,
                      std::int64_t timestep, const std::vector<ExtraColumn>& extra) {
   write_file(path, "dump file",
              [&](std::ostream& out) { write_dump(out, p, box, timestep, extra); });
 }
 
-void write_contact_dump(std::ostream& out, const Particles& p, const std::vector<Contact>& contacts,
-                        const Box& box, std::int64_t timestep) {
+void write_contact_dump(std::ostream& out, const core::Particles& p,
+                        const std::vector<core::Contact>& contacts, const core::Box& box,
+                        std::int64_t timestep) {
   std::size_t n = 0;
   for (const auto& c : contacts) n += c.j >= 0;
   write_header(out, "NUMBER OF ENTRIES", n, box, timestep);
@@ -231,7 +233,7 @@ void write_contact_dump(std::ostream& out, const Particles& p, const std::vector
     const auto i = static_cast<std::size_t>(c.i), j = static_cast<std::size_t>(c.j);
     // |r_i - r_j| from the positions as the force loop computes it (bitwise its r)
     const double dist =
-        std::sqrt(pair_separation(box, p.x[i], p.y[i], p.z[i], p.x[j], p.y[j], p.z[j]).rsq);
+        std::sqrt(core::pair_separation(box, p.x[i], p.y[i], p.z[i], p.x[j], p.y[j], p.z[j]).rsq);
     std::snprintf(buf, sizeof buf, "%lld %lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
                   static_cast<long long>(p.id[i]), static_cast<long long>(p.id[j]), dist, c.fnx,
                   c.fny, c.fnz, c.ftx, c.fty, c.ftz,
@@ -240,11 +242,11 @@ void write_contact_dump(std::ostream& out, const Particles& p, const std::vector
   }
 }
 
-void write_contact_dump_file(const std::string& path, const Particles& p,
-                             const std::vector<Contact>& contacts, const Box& box,
+void write_contact_dump_file(const std::string& path, const core::Particles& p,
+                             const std::vector<core::Contact>& contacts, const core::Box& box,
                              std::int64_t timestep) {
   write_file(path, "contact dump",
              [&](std::ostream& out) { write_contact_dump(out, p, contacts, box, timestep); });
 }
 
-}  // namespace forceline::core
+}  // namespace forceline::interop
