@@ -9,13 +9,23 @@ namespace forceline::core {
 
 enum class ContactLaw { hooke, hertz };
 
+// The tangential stiffness where none is given: 2/7 k_n (Silbert 2001), computed as LAMMPS
+// computes it for a NULL Kt, `kt = kn * 2.0/7.0` (PairGranHookeHistory::settings and
+// FixWallGran, src/GRANULAR), i.e. (kn * 2) / 7: a config without kt and a LAMMPS input
+// with NULL then hold the same bits (2.0 / 7.0 * kn is one ulp away for kn = 2e5).
+constexpr double default_kt(double kn) {
+  return kn * 2.0 / 7.0;
+}
+
+// The contact law's parameters; these defaults (Silbert 2001) are the only ones: a model
+// config (ensemble/model_config.cpp) takes every key it does not give from here.
 struct ContactParams {
   ContactLaw law = ContactLaw::hooke;
-  double kn = 2e5;              // normal stiffness (Silbert 2001)
-  double kt = 2.0 / 7.0 * 2e5;  // tangential stiffness
-  double gamma_n = 50.0;        // normal damping (rate, multiplied by m_eff)
-  double gamma_t = 0.0;         // tangential damping (LAMMPS dampflag 0 => 0)
-  double mu = 0.5;              // particle-particle friction coefficient
+  double kn = 2e5;             // normal stiffness (Silbert 2001)
+  double kt = default_kt(kn);  // tangential stiffness
+  double gamma_n = 50.0;       // normal damping (rate, multiplied by m_eff)
+  double gamma_t = 0.0;        // tangential damping (LAMMPS dampflag 0 => 0)
+  double mu = 0.5;             // particle-particle friction coefficient
   // After projecting the history onto the tangent plane, restore its magnitude (LAMMPS
   // `pair granular`); gran/*/history projects without rescaling (the default).
   bool rescale_history = false;

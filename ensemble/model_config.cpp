@@ -12,16 +12,19 @@ int read_axis(JsonReader& r, const std::string& key, const std::string& fallback
   return a == "x" ? 0 : a == "y" ? 1 : 2;
 }
 
+// Every key not given takes core::ContactParams{}'s value; kt that of the kn read.
 core::ContactParams read_contact(JsonReader& r) {
+  const core::ContactParams d{};
   core::ContactParams p;
-  const std::string law = r.choice("law", {"hooke", "hertz"}, "hooke");
+  const std::string law =
+      r.choice("law", {"hooke", "hertz"}, d.law == core::ContactLaw::hertz ? "hertz" : "hooke");
   p.law = law == "hertz" ? core::ContactLaw::hertz : core::ContactLaw::hooke;
-  p.kn = r.positive("kn", 2e5);
-  p.kt = r.positive("kt", 2.0 / 7.0 * p.kn);  // LAMMPS' NULL: 2/7 k_n
-  p.gamma_n = r.non_negative("gamma_n", 50.0);
-  p.gamma_t = r.non_negative("gamma_t", 0.0);
-  p.mu = r.non_negative("mu", 0.5);
-  p.rescale_history = r.boolean("rescale_history", false);
+  p.kn = r.positive("kn", d.kn);
+  p.kt = r.positive("kt", core::default_kt(p.kn));  // LAMMPS' NULL
+  p.gamma_n = r.non_negative("gamma_n", d.gamma_n);
+  p.gamma_t = r.non_negative("gamma_t", d.gamma_t);
+  p.mu = r.non_negative("mu", d.mu);
+  p.rescale_history = r.boolean("rescale_history", d.rescale_history);
   r.finish();
   return p;
 }

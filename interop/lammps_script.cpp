@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/contact_model.hpp"
+
 namespace forceline::interop {
 
 namespace {
@@ -85,7 +87,7 @@ LammpsGranParams gran_params(const std::string& file, const Command& c, std::siz
   LammpsGranParams p;
   p.model = model;
   p.kn = number(file, c, k, "Kn");
-  p.kt = k + 1 < c.words.size() && c.words[k + 1] == "NULL" ? 2.0 / 7.0 * p.kn
+  p.kt = k + 1 < c.words.size() && c.words[k + 1] == "NULL" ? core::default_kt(p.kn)
                                                             : number(file, c, k + 1, "Kt");
   p.gamma_n = number(file, c, k + 2, "gamma_n");
   p.gamma_t = k + 3 < c.words.size() && c.words[k + 3] == "NULL"
