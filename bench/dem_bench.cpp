@@ -40,6 +40,7 @@
 #include "core/deposition.hpp"
 #include "core/lattice.hpp"
 #include "core/simulation.hpp"
+#include "interop/lammps_contact_line.hpp"
 #include "interop/lammps_dump.hpp"
 
 namespace fc = forceline::core;
@@ -423,19 +424,17 @@ void write_lammps_data(const std::string& path, const State& s) {
 std::string lammps_input(const State& s, std::int64_t steps) {
   const fc::SimulationConfig& c = s.cfg;
   const fc::ContactParams& k = c.contact;
-  auto model = [&](double mu) {
-    // kt NULL = 2/7 kn, gamma_t NULL with dampflag 0 = no tangential damping (Silbert)
-    return "hooke/history " + exact(k.kn) + " NULL " + exact(k.gamma_n) + " NULL " + exact(mu) +
-           " 0";
-  };
+  // the contact law as forceline holds it, every number written out (Silbert's kt is LAMMPS'
+  // NULL, fc::default_kt; gamma_t = 0 is dampflag 0)
+  auto model = [&](double mu) { return forceline::interop::gran_model_words(k, mu); };
   std::ostringstream in;
   in << "units lj\natom_style sphere\ndimension 3\n"
      << "boundary " << (c.box.periodic[0] ? 'p' : 'f') << ' ' << (c.box.periodic[1] ? 'p' : 'f')
      << ' ' << (c.box.periodic[2] ? 'p' : 'f') << '\n'
      << "comm_modify vel yes\n"
      << "read_data data.in\n"
-     << "pair_style gran/" << model(k.mu) << "\npair_coeff * *\n"
-     << "neighbor " << exact(c.skin) << " bin\nneigh_modify delay 0 every 1 check yes\n"
+     << forceline::interop::gran_pair_lines(k) << "neighbor " << exact(c.skin)
+     << " bin\nneigh_modify delay 0 every 1 check yes\n"
      << "timestep " << exact(c.dt) << '\n';
   // frozen grains (bumpy base, type 2): fix freeze, so that pair gran uses m_eff = m_i
   // against them as forceline does; frozen-frozen pairs are not listed in either code

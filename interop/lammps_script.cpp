@@ -6,20 +6,13 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/contact_model.hpp"
-
 namespace forceline::interop {
 
 namespace {
 
-struct Command {
-  std::vector<std::string> words;
-  int line = 0;
-};
-
 // LAMMPS' reading: '&' at the end continues a line, '#' starts a comment outside quotes.
-std::vector<Command> commands(const std::string& text, std::vector<int>& skipped) {
-  std::vector<Command> out;
+std::vector<LammpsCommand> commands(const std::string& text, std::vector<int>& skipped) {
+  std::vector<LammpsCommand> out;
   std::istringstream in(text);
   std::string raw, joined;
   int lineno = 0, start = 0;
@@ -48,7 +41,7 @@ std::vector<Command> commands(const std::string& text, std::vector<int>& skipped
     }
     joined.clear();
     std::istringstream ws(cmd);
-    Command c;
+    LammpsCommand c;
     c.line = start;
     std::string w;
     while (ws >> w) c.words.push_back(w);
@@ -62,81 +55,38 @@ std::vector<Command> commands(const std::string& text, std::vector<int>& skipped
   return out;
 }
 
-[[noreturn]] void fail(const std::string& file, int line, const std::string& what) {
-  throw std::runtime_error(file + ":" + std::to_string(line) + ": " + what);
-}
-
-double number(const std::string& file, const Command& c, std::size_t k, const char* what) {
-  if (k >= c.words.size()) fail(file, c.line, std::string("missing ") + what);
-  const std::string& w = c.words[k];
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(w, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != w.size() || !std::isfinite(v))
-    fail(file, c.line, std::string("expected a number for ") + what + ", got '" + w + "'");
-  return v;
-}
-
-// The six Kn Kt gamma_n gamma_t xmu dampflag of gran/* styles, from word k on.
-LammpsGranParams gran_params(const std::string& file, const Command& c, std::size_t k,
-                             const std::string& model) {
-  LammpsGranParams p;
-  p.model = model;
-  p.kn = number(file, c, k, "Kn");
-  p.kt = k + 1 < c.words.size() && c.words[k + 1] == "NULL" ? core::default_kt(p.kn)
-                                                            : number(file, c, k + 1, "Kt");
-  p.gamma_n = number(file, c, k + 2, "gamma_n");
-  p.gamma_t = k + 3 < c.words.size() && c.words[k + 3] == "NULL"
-                  ? 0.5 * p.gamma_n
-                  : number(file, c, k + 3, "gamma_t");
-  p.mu = number(file, c, k + 4, "xmu");
-  const double d = number(file, c, k + 5, "dampflag");
-  if (d != 0 && d != 1) fail(file, c.line, "dampflag must be 0 or 1");
-  p.dampflag = static_cast<int>(d);
-  if (p.dampflag == 0) p.gamma_t = 0;
-  return p;
-}
-
-bool is_gran_model(const std::string& m) {
-  return m == "hooke" || m == "hooke/history" || m == "hertz/history";
-}
-
-void read_wall_fix(LammpsScript& s, const Command& c) {
+void read_wall_fix(LammpsScript& s, const LammpsCommand& c) {
   // fix ID group wall/gran model Kn Kt gamma_n gamma_t xmu dampflag wallstyle args keywords
   LammpsWallFix w;
   w.id = c.words[1];
   w.group = c.words[2];
   w.line = c.line;
-  if (c.words.size() < 5) fail(s.file, c.line, "fix wall/gran: missing its model");
+  if (c.words.size() < 5) fail_at(s.file, c.line, "fix wall/gran: missing its model");
   const std::string m = c.words[4];
   if (!is_gran_model(m))
-    fail(s.file, c.line,
-         "fix " + w.id + " wall/gran " + m +
-             ": only the hooke, hooke/history and hertz/history models can be imported");
-  w.params = gran_params(s.file, c, 5, m);
+    fail_at(s.file, c.line,
+            "fix " + w.id + " wall/gran " + m +
+                ": only the hooke, hooke/history and hertz/history models can be imported");
+  w.params = read_gran_params(s.file, c, 5, m);
   std::size_t k = 11;
   if (k < c.words.size() && c.words[k] == "limit_damping") ++k;
-  if (k >= c.words.size()) fail(s.file, c.line, "fix wall/gran: missing the wall style");
+  if (k >= c.words.size()) fail_at(s.file, c.line, "fix wall/gran: missing the wall style");
   w.wallstyle = c.words[k];
   auto bound = [&](std::size_t q, const char* what) -> std::optional<double> {
     if (q < c.words.size() && c.words[q] == "NULL") return std::nullopt;
-    return number(s.file, c, q, what);
+    return number_word(s.file, c, q, what);
   };
   if (w.wallstyle == "xplane" || w.wallstyle == "yplane" || w.wallstyle == "zplane") {
     w.lo = bound(k + 1, "the lower plane (lo)");
     w.hi = bound(k + 2, "the upper plane (hi)");
     k += 3;
   } else if (w.wallstyle == "zcylinder") {
-    w.radius = number(s.file, c, k + 1, "the cylinder radius");
+    w.radius = number_word(s.file, c, k + 1, "the cylinder radius");
     k += 2;
   } else {
-    fail(s.file, c.line,
-         "fix " + w.id + " wall/gran " + w.wallstyle +
-             ": only xplane, yplane, zplane and zcylinder walls can be imported");
+    fail_at(s.file, c.line,
+            "fix " + w.id + " wall/gran " + w.wallstyle +
+                ": only xplane, yplane, zplane and zcylinder walls can be imported");
   }
   for (; k < c.words.size(); ++k) {
     if (c.words[k] == "contacts") w.contacts = true;
@@ -145,16 +95,16 @@ void read_wall_fix(LammpsScript& s, const Command& c) {
   s.walls.push_back(w);
 }
 
-void read_gravity(LammpsScript& s, const Command& c) {
+void read_gravity(LammpsScript& s, const LammpsCommand& c) {
   // fix ID group gravity magnitude vector x y z (the only style along a fixed -z)
-  const double g = number(s.file, c, 4, "the gravity magnitude");
+  const double g = number_word(s.file, c, 4, "the gravity magnitude");
   if (c.words.size() < 9 || c.words[5] != "vector")
-    fail(s.file, c.line, "fix gravity: only the style 'vector 0 0 -1' is supported");
-  const double vx = number(s.file, c, 6, "x"), vy = number(s.file, c, 7, "y"),
-               vz = number(s.file, c, 8, "z");
+    fail_at(s.file, c.line, "fix gravity: only the style 'vector 0 0 -1' is supported");
+  const double vx = number_word(s.file, c, 6, "x"), vy = number_word(s.file, c, 7, "y"),
+               vz = number_word(s.file, c, 8, "z");
   if (vx != 0 || vy != 0 || !(g * vz < 0))
-    fail(s.file, c.line, "fix gravity: forceline needs gravity along -z (vector 0 0 -1)");
-  if (s.gravity) fail(s.file, c.line, "a second fix gravity");
+    fail_at(s.file, c.line, "fix gravity: forceline needs gravity along -z (vector 0 0 -1)");
+  if (s.gravity) fail_at(s.file, c.line, "a second fix gravity");
   s.gravity = std::fabs(g);
 }
 
@@ -206,17 +156,17 @@ bool LammpsScript::in_group(const std::string& name, std::int64_t id, int type) 
     if (g.name != name) continue;
     defined = true;
     if (g.style != "type" && g.style != "id")
-      fail(file, g.line,
-           "group " + name + " " + g.style +
-               ": only groups given by type or id can select atoms here (use --frozen-types)");
+      fail_at(file, g.line,
+              "group " + name + " " + g.style +
+                  ": only groups given by type or id can select atoms here (use --frozen-types)");
     const std::int64_t v = g.style == "type" ? type : id;
     const auto& a = g.args;
-    if (a.empty()) fail(file, g.line, "group " + name + ": no " + g.style + " given");
+    if (a.empty()) fail_at(file, g.line, "group " + name + ": no " + g.style + " given");
     const std::string& op = a[0];
     if (op == "<" || op == "<=" || op == ">" || op == ">=" || op == "==" || op == "!=" ||
         op == "<>") {
       const std::size_t need = op == "<>" ? 3 : 2;
-      if (a.size() != need) fail(file, g.line, "group " + name + " " + op + ": wrong arguments");
+      if (a.size() != need) fail_at(file, g.line, "group " + name + " " + op + ": wrong arguments");
       bool ok = true;
       std::vector<long long> x;
       for (std::size_t k = 1; k < a.size(); ++k) {
@@ -226,7 +176,7 @@ bool LammpsScript::in_group(const std::string& name, std::int64_t id, int type) 
           ok = false;
         }
       }
-      if (!ok) fail(file, g.line, "group " + name + ": expected integers after " + op);
+      if (!ok) fail_at(file, g.line, "group " + name + ": expected integers after " + op);
       const bool hit = op == "<"    ? v < x[0]
                        : op == "<=" ? v <= x[0]
                        : op == ">"  ? v > x[0]
@@ -240,7 +190,7 @@ bool LammpsScript::in_group(const std::string& name, std::int64_t id, int type) 
     for (const auto& e : a) {
       bool ok = true;
       const bool hit = in_list_entry(e, v, ok);
-      if (!ok) fail(file, g.line, "group " + name + ": cannot read '" + e + "'");
+      if (!ok) fail_at(file, g.line, "group " + name + ": cannot read '" + e + "'");
       if (hit) return true;
     }
   }
@@ -251,20 +201,20 @@ bool LammpsScript::in_group(const std::string& name, std::int64_t id, int type) 
 LammpsScript parse_lammps_script(const std::string& text, const std::string& file) {
   LammpsScript s;
   s.file = file;
-  for (const Command& c : commands(text, s.skipped_variable_lines)) {
+  for (const LammpsCommand& c : commands(text, s.skipped_variable_lines)) {
     const auto& w = c.words;
     const std::string& cmd = w[0];
     if (cmd == "units" && w.size() >= 2) {
       s.units = w[1];
     } else if (cmd == "timestep" && w.size() >= 2) {
-      s.timestep = number(file, c, 1, "the time step");
+      s.timestep = number_word(file, c, 1, "the time step");
     } else if (cmd == "pair_style" && w.size() >= 2) {
       s.pair_style = w[1];
       s.pair.reset();
       if (w[1].rfind("gran/", 0) == 0) {
         const std::string m = w[1].substr(5);
-        if (!is_gran_model(m)) fail(file, c.line, "unknown granular pair style " + w[1]);
-        s.pair = gran_params(file, c, 2, m);
+        if (!is_gran_model(m)) fail_at(file, c.line, "unknown granular pair style " + w[1]);
+        s.pair = read_gran_params(file, c, 2, m);
       }
     } else if (cmd == "group" && w.size() >= 3) {
       LammpsGroupCommand g{w[1], w[2], {w.begin() + 3, w.end()}, c.line};

@@ -11,20 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "interop/lammps_contact_line.hpp"
+
 namespace forceline::interop {
 
 struct LammpsCompute {
   std::string id, group, style;       // style: property/local, pair/local, ...
   std::vector<std::string> keywords;  // output columns in order (options like cutoff left out)
   int line = 0;
-};
-
-// The Hooke/Hertz parameters of gran/* pair styles and fix wall/gran (NULLs resolved as
-// LAMMPS does: kt = 2/7 kn, gamma_t = gamma_n / 2, and gamma_t = 0 when dampflag is 0).
-struct LammpsGranParams {
-  std::string model;  // hooke, hooke/history, hertz/history
-  double kn = 0, kt = 0, gamma_n = 0, gamma_t = 0, mu = 0;
-  int dampflag = 0;
 };
 
 struct LammpsWallFix {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/simulation.hpp"
+#include "interop/lammps_contact_line.hpp"
 #include "interop/lammps_dump.hpp"
 
 namespace forceline::test::lammps {
@@ -113,12 +114,6 @@ inline std::string input_script(const Run& run) {
   const core::SimulationConfig& c = run.config;
   const core::ContactParams& k = c.contact;
   const core::Box& b = c.box;
-  const bool hertz = k.law == core::ContactLaw::hertz;
-  const int dampflag = k.gamma_t != 0.0 ? 1 : 0;
-  auto params = [&](double mu) {
-    return exact(k.kn) + ' ' + exact(k.kt) + ' ' + exact(k.gamma_n) + ' ' + exact(k.gamma_t) + ' ' +
-           exact(mu) + ' ' + std::to_string(dampflag);
-  };
   std::ostringstream s;
   s << "units lj\natom_style sphere\natom_modify map array sort 0 0\n"
     << "boundary " << (b.periodic[0] ? 'p' : 'f') << ' ' << (b.periodic[1] ? 'p' : 'f') << ' '
@@ -127,9 +122,8 @@ inline std::string input_script(const Run& run) {
     << "read_data data.in\n";
   for (std::size_t i = 0; i < run.particles.size(); ++i)
     s << "set atom " << run.particles.id[i] << " mass " << exact(run.particles.mass[i]) << '\n';
-  s << "pair_style gran/" << (hertz ? "hertz" : "hooke") << "/history " << params(k.mu) << '\n'
-    << "pair_coeff * *\n"
-    << "neighbor " << exact(c.skin) << " bin\nneigh_modify delay 0 every 1 check yes\n"
+  s << interop::gran_pair_lines(k) << "neighbor " << exact(c.skin)
+    << " bin\nneigh_modify delay 0 every 1 check yes\n"
     << "timestep " << exact(c.dt) << '\n'
     << "fix 1 all nve/sphere\n";
   // forceline adds gravity, then the walls: the fixes in that order
@@ -140,9 +134,8 @@ inline std::string input_script(const Run& run) {
     const core::Wall& wall = c.walls[w];
     if (wall.kind != core::WallKind::plane || wall.velocity != 0.0)
       throw std::invalid_argument("lammps::input_script: only fixed planar walls");
-    s << "fix w" << w << " all wall/gran " << (hertz ? "hertz" : "hooke") << "/history "
-      << params(wall.mu) << ' ' << "xyz"[wall.axis] << "plane " << exact(wall.position)
-      << " NULL\n";
+    s << "fix w" << w << " all wall/gran " << interop::gran_model_words(k, wall.mu) << ' '
+      << "xyz"[wall.axis] << "plane " << exact(wall.position) << " NULL\n";
   }
   s << "dump 1 all custom " << run.every
     << " dump.out id type x y z vx vy vz omegax omegay omegaz radius mass fx fy fz tqx tqy "

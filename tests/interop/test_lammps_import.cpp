@@ -20,6 +20,7 @@
 #include "ensemble/ensemble_support.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "interop/lammps_dump.hpp"
+#include "interop/lammps_export.hpp"
 #include "interop/lammps_import.hpp"
 
 using namespace forceline;
