@@ -39,9 +39,11 @@
 
 #include "core/bumpy_wall.hpp"
 #include "core/depositor.hpp"
-#include "core/lammps_dump.hpp"
+#include "interop/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/simulation.hpp"
+#include "interop/lammps_contact_line.hpp"
+#include "interop/lammps_dump.hpp"
 
 namespace fc = forceline::core;
 using json = nlohmann::json;
@@ -273,9 +275,9 @@ bool load_cached(const Options& o, const std::string& key, fc::Particles& p, dou
   if (o.quick) return false;
   const std::string path = cache_path(o, key);
   if (!std::filesystem::exists(path)) return false;
-  const auto frames = fc::read_dump(path);
+  const auto frames = forceline::interop::read_dump(path);
   if (frames.empty()) return false;
-  p = fc::particles_from_frame(frames.back(), path);
+  p = forceline::interop::particles_from_frame(frames.back(), path);
   ke = static_cast<double>(frames.back().timestep) * 1e-20;  // KE stored in the timestep
   return true;
 }
@@ -284,8 +286,8 @@ void store_cached(const Options& o, const std::string& key, const fc::Particles&
                   const fc::Box& box, double ke) {
   if (o.quick) return;
   // the timestep field carries KE * 1e20 so the cache documents how settled it was
-  fc::write_dump_file(cache_path(o, key), p, box,
-                      static_cast<std::int64_t>(std::min(ke * 1e20, 9e18)));
+  forceline::interop::write_dump_file(cache_path(o, key), p, box,
+                                      static_cast<std::int64_t>(std::min(ke * 1e20, 9e18)));
 }
 
 // Case 1: ~6000 polydisperse spheres, periodic 20 x 20 (16 x 16 sites a layer, 24 layers).
@@ -424,19 +426,17 @@ void write_lammps_data(const std::string& path, const State& s) {
 std::string lammps_input(const State& s, std::int64_t steps) {
   const fc::SimulationConfig& c = s.cfg;
   const fc::ContactParams& k = c.contact;
-  auto model = [&](double mu) {
-    // kt NULL = 2/7 kn, gamma_t NULL with dampflag 0 = no tangential damping (Silbert)
-    return "hooke/history " + exact(k.kn) + " NULL " + exact(k.gamma_n) + " NULL " + exact(mu) +
-           " 0";
-  };
+  // the contact law as forceline holds it, every number written out (Silbert's kt is LAMMPS'
+  // NULL, fc::default_kt; gamma_t = 0 is dampflag 0)
+  auto model = [&](double mu) { return forceline::interop::gran_model_words(k, mu); };
   std::ostringstream in;
   in << "units lj\natom_style sphere\ndimension 3\n"
      << "boundary " << (c.box.periodic[0] ? 'p' : 'f') << ' ' << (c.box.periodic[1] ? 'p' : 'f')
      << ' ' << (c.box.periodic[2] ? 'p' : 'f') << '\n'
      << "comm_modify vel yes\n"
      << "read_data data.in\n"
-     << "pair_style gran/" << model(k.mu) << "\npair_coeff * *\n"
-     << "neighbor " << exact(c.skin) << " bin\nneigh_modify delay 0 every 1 check yes\n"
+     << forceline::interop::gran_pair_lines(k) << "neighbor " << exact(c.skin)
+     << " bin\nneigh_modify delay 0 every 1 check yes\n"
      << "timestep " << exact(c.dt) << '\n';
   // frozen grains (bumpy base, type 2): fix freeze, so that pair gran uses m_eff = m_i
   // against them as forceline does; frozen-frozen pairs are not listed in either code
