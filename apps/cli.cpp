@@ -42,9 +42,10 @@ std::int64_t ArgCursor::integer(std::int64_t lo, std::int64_t hi) {
   const std::int64_t i = parse_integer(name, text, std::numeric_limits<std::int64_t>::min(),
                                        std::numeric_limits<std::int64_t>::max());
   if (i < lo || i > hi)
-    throw std::invalid_argument(name + (i < lo ? " must be >= " + std::to_string(lo)
-                                               : " must be <= " + std::to_string(hi)) +
-                                " (got '" + text + "')");
+    throw std::invalid_argument(
+        name +
+        (i < lo ? " must be >= " + std::to_string(lo) : " must be <= " + std::to_string(hi)) +
+        " (got '" + text + "')");
   return i;
 }
 
@@ -73,6 +74,23 @@ extern "C" void on_signal(int sig) {
 }
 }  // namespace
 
+bool run_option(ArgCursor& c, ensemble::EnsembleOptions& o) {
+  if (c.is("--out")) {
+    o.out = c.value();
+  } else if (c.is("--realisations")) {
+    o.realisations = c.integer(1);
+  } else if (c.is("--threads")) {
+    o.threads = static_cast<int>(c.integer(1));
+  } else if (c.is("--max-time")) {
+    o.max_time = c.number();
+  } else if (c.is("--stop-energy")) {
+    o.stop_energy = c.value();
+  } else {
+    return false;
+  }
+  return true;
+}
+
 std::atomic<bool>* install_interrupt_handler() {
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -84,6 +102,8 @@ std::atomic<bool>* install_interrupt_handler() {
   return &g_stop;
 }
 
-int interrupt_signal() { return static_cast<int>(g_signal); }
+int interrupt_signal() {
+  return static_cast<int>(g_signal);
+}
 
 }  // namespace forceline::apps

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "apps/verbs.hpp"
+#include "ensemble/ensemble_runner.hpp"
 
 namespace forceline::apps {
 
@@ -73,6 +74,11 @@ class ArgCursor {
   std::string verb_;
   std::size_t cur_ = 0, next_ = 0;
 };
+
+// The options `forceline run` and `forceline pipeline` share, into `o`: --out DIR,
+// --realisations N, --threads T, --max-time T and --stop-energy E (the last two checked by
+// the runner). False where the cursor's argument is none of them.
+bool run_option(ArgCursor& c, ensemble::EnsembleOptions& o);
 
 // Installs the handler (a second signal terminates at once) and returns the flag it sets;
 // interrupt_signal() is the signal that arrived, 0 if none. SIGXFSZ is ignored, so that past

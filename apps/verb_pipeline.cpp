@@ -60,12 +60,7 @@ int verb_pipeline(const Args& args) {
     if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (c.is("--out")) {
-      o.out = c.value();
-    } else if (c.is("--realisations")) {
-      o.realisations = c.integer(1);
-    } else if (c.is("--threads")) {
-      o.threads = static_cast<int>(c.integer(1));
+    } else if (run_option(c, o.ensemble)) {  // as forceline run takes them (apps/cli.hpp)
     } else if (c.is("--drift-form")) {
       o.drift_form = c.value();
     } else if (c.is("--drift-range")) {
@@ -81,31 +76,28 @@ int verb_pipeline(const Args& args) {
       o.analysis.bin = c.number();
       if (!(o.analysis.bin > 0)) throw std::invalid_argument("--bin must be > 0");
     } else if (c.is("--walks")) {
-      o.analysis.walks_per_start = static_cast<int>(c.integer(2));  // the diffusivity needs a spread
+      o.analysis.walks_per_start =
+          static_cast<int>(c.integer(2));  // the diffusivity needs a spread
     } else if (c.is("--seed")) {
       o.analysis.seed = static_cast<std::uint64_t>(c.integer(0, kMaxSeed));
     } else if (c.is("--allow-not-static")) {
       o.analysis.allow_not_static = true;
-    } else if (c.is("--max-time")) {
-      o.max_time = c.number();  // checked by the runner
-    } else if (c.is("--stop-energy")) {
-      o.stop_energy = c.value();  // checked by the runner
     } else if (c.is("--no-figures")) {
       o.figures = false;
     } else if (c.is("--no-run")) {
       o.run = false;
     } else if (c.positional()) {
-      c.single(o.experiment, "EXPERIMENT.json");
+      c.single(o.ensemble.experiment, "EXPERIMENT.json");
     } else {
       c.unknown();
     }
   }
-  if (o.experiment.empty()) throw c.missing("EXPERIMENT.json");
-  if (o.out.empty()) throw c.missing("--out DIR");
+  if (o.ensemble.experiment.empty()) throw c.missing("EXPERIMENT.json");
+  if (o.ensemble.out.empty()) throw c.missing("--out DIR");
   // plot_pipeline.py: FORCELINE_SCRIPTS, else the source tree's scripts/
   const char* scripts = std::getenv("FORCELINE_SCRIPTS");
   o.scripts_dir = scripts ? scripts : std::string(FORCELINE_SOURCE_DIR) + "/scripts";
-  o.stop = install_interrupt_handler();
+  o.ensemble.stop = install_interrupt_handler();
   const int code = pipeline::run_pipeline(o);
   if (interrupt_signal() != 0) return 128 + interrupt_signal();
   return code;

@@ -60,12 +60,7 @@ int verb_run(const Args& args) {
     if (c.help()) {
       std::fputs(kHelp, stdout);
       return 0;
-    } else if (c.is("--out")) {
-      o.out = c.value();
-    } else if (c.is("--realisations")) {
-      o.realisations = c.integer(1);
-    } else if (c.is("--threads")) {
-      o.threads = static_cast<int>(c.integer(1));
+    } else if (run_option(c, o)) {  // --out, --realisations, --threads, --max-time, --stop-energy
     } else if (c.is("--threads-per-realisation")) {
       o.threads_per_realisation = static_cast<int>(c.integer(1));
     } else if (c.is("--resume")) {
@@ -81,10 +76,6 @@ int verb_run(const Args& args) {
     } else if (c.is("--checkpoint-wall")) {
       o.checkpoint_wall = c.number();
       if (!(o.checkpoint_wall >= 0)) throw std::invalid_argument("--checkpoint-wall must be >= 0");
-    } else if (c.is("--max-time")) {
-      o.max_time = c.number();  // checked by the runner
-    } else if (c.is("--stop-energy")) {
-      o.stop_energy = c.value();  // checked by the runner
     } else if (c.is("--shard")) {
       const std::string v = c.value();
       const auto slash = v.find('/');

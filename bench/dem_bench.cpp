@@ -39,7 +39,6 @@
 
 #include "core/bumpy_wall.hpp"
 #include "core/depositor.hpp"
-#include "interop/lammps_dump.hpp"
 #include "core/lattice.hpp"
 #include "core/simulation.hpp"
 #include "interop/lammps_contact_line.hpp"

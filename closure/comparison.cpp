@@ -92,7 +92,9 @@ const std::vector<std::string>& comparison_quantities() {
   return q;
 }
 
-std::vector<Observation> read_observations(const std::string& path) { return read_csv(path); }
+std::vector<Observation> read_observations(const std::string& path) {
+  return read_csv(path);
+}
 
 std::vector<ComparisonRow> compare(const Solution& s, double depth,
                                    const std::vector<Observation>& observations) {

@@ -26,11 +26,11 @@ struct Observation {
 
 struct ComparisonRow {
   std::string quantity;
-  std::size_t points = 0;     // compared
-  std::size_t skipped = 0;    // outside the model's region
-  double l2 = 0;              // sqrt(mean((model - measured)^2))
-  double max_abs = 0;         // max |model - measured|
-  double rms_measured = 0;    // sqrt(mean(measured^2)), to judge l2 against
+  std::size_t points = 0;   // compared
+  std::size_t skipped = 0;  // outside the model's region
+  double l2 = 0;            // sqrt(mean((model - measured)^2))
+  double max_abs = 0;       // max |model - measured|
+  double rms_measured = 0;  // sqrt(mean(measured^2)), to judge l2 against
   // mean(((model - measured)/stderr)^2) over the chi2_points compared points that have a
   // positive standard error (an empty DEM bin has value and error 0: no error to weigh by);
   // NaN where none has one

@@ -32,8 +32,8 @@ struct ClosureConfig {
 // stem). source_text is j.dump(1) and a newline: the text of a file written from j.
 ClosureConfig from_json(const nlohmann::json& j, const std::string& path);
 // The document from_json reads back into the same configuration (source_text aside). Keys
-// at their defaults are left out, except those the pipeline writes (closure_json in
-// apps/pipeline.cpp), so that its closure.json comes out byte for byte. A geometry or a
+// at their defaults are left out, except the grid, which the pipeline's closure.json has
+// always held (pipeline/closure_config.cpp). A geometry or a
 // field made in code (Geometry::channel, Field::function, a z_start, an initial sigma_zz
 // without top_load) has no JSON form: std::invalid_argument.
 nlohmann::json to_json(const ClosureConfig& c);

@@ -216,8 +216,8 @@ void Simulation::initial_integrate() {
                         p_.vz.data(), st_.reference[0].data(), st_.reference[1].data(),
                         st_.reference[2].data(), b, e, dtv, thr);
     else
-      f.drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(),
-              p_.vz.data(), b, e, dtv);
+      f.drift(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(), b, e,
+              dtv);
   });
   for (auto& w : cfg_.walls) w.advance(cfg_.dt);
 }

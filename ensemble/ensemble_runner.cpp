@@ -9,12 +9,12 @@
 #include <filesystem>
 #include <thread>
 
-#include "io/json_reader.hpp"
 #include "ensemble/checkpoint_file.hpp"
 #include "ensemble/progress_display.hpp"
 #include "ensemble/run_realisation.hpp"
 #include "ensemble/state_file.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
@@ -35,9 +35,9 @@ void adopt_experiment_copy(const std::string& dir, const Experiment& e, const st
   if (!fs::exists(copy)) create_text_exclusively(copy, e.source.dump(1) + "\n");
   const nlohmann::json held = io::load_json_file(copy.string());
   if (held != e.source)
-    throw std::invalid_argument(dir + " holds a different experiment (" + copy.string() +
-                                " differs from " + source + " at " +
-                                io::json_difference(held, e.source) + "); use another --out folder");
+    throw std::invalid_argument(
+        dir + " holds a different experiment (" + copy.string() + " differs from " + source +
+        " at " + io::json_difference(held, e.source) + "); use another --out folder");
 }
 
 PreparedEnsemble prepare_ensemble(const EnsembleOptions& o) {

@@ -7,8 +7,8 @@
 
 #include "core/particles.hpp"
 #include "core/walls.hpp"
-#include "io/hdf5_file.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble::detail {
 

@@ -92,7 +92,9 @@ double solid_fraction(const core::Particles& p, bool planar, double ax, double a
     const double r = p.radius[i];
     v += planar ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
   }
-  const double section = planar ? 2 * radius : strip ? 2 * radius * slab_length : M_PI * radius * radius;
+  const double section = planar  ? 2 * radius
+                         : strip ? 2 * radius * slab_length
+                                 : M_PI * radius * radius;
   return v / (section * (z1 - z0));
 }
 
@@ -128,11 +130,10 @@ PackingReport measure_packing(const Experiment& e, core::Simulation& sim) {
   const core::Box& box = e.model.box;
   const double slab = !e.planar && !axisym && box.periodic[1] ? box.length(1) : 0.0;
   r.probe_slab = slab;
-  r.solid_fraction =
-      r.probe_z1 - r.probe_z0 >= kMinBand
-          ? solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius, r.probe_z0,
-                           r.probe_z1, slab)
-          : std::numeric_limits<double>::quiet_NaN();
+  r.solid_fraction = r.probe_z1 - r.probe_z0 >= kMinBand
+                         ? solid_fraction(p, e.planar, e.axis_x, e.axis_y, r.probe_radius,
+                                          r.probe_z0, r.probe_z1, slab)
+                         : std::numeric_limits<double>::quiet_NaN();
   r.coordination = coordination(sim);
   r.has_angle = e.geometry == Geometry::pile;
   if (r.has_angle) r.angle_of_repose = angle_of_repose(r.surface, r.R);
@@ -143,10 +144,11 @@ std::string format_packing(const Experiment& e, const PackingReport& r) {
   char buf[512];
   std::string out;
   if (std::isfinite(r.solid_fraction))
-    std::snprintf(
-        buf, sizeof buf, "%s fraction %.4f (grains with centres within %.1f of the %s, %.1f < z < %.1f)\n",
-        e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius,
-        r.probe_slab > 0 ? "mid-plane, over the period in y" : "axis", r.probe_z0, r.probe_z1);
+    std::snprintf(buf, sizeof buf,
+                  "%s fraction %.4f (grains with centres within %.1f of the %s, %.1f < z < %.1f)\n",
+                  e.planar ? "area" : "solid", r.solid_fraction, r.probe_radius,
+                  r.probe_slab > 0 ? "mid-plane, over the period in y" : "axis", r.probe_z0,
+                  r.probe_z1);
   else
     std::snprintf(buf, sizeof buf,
                   "%s fraction not measured (the packing is too low at the axis: probe band "

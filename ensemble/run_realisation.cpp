@@ -7,12 +7,12 @@
 #include <optional>
 #include <sstream>
 
-#include "io/json_reader.hpp"
-#include "ensemble/measures.hpp"
 #include "ensemble/checkpoint_file.hpp"
+#include "ensemble/measures.hpp"
 #include "ensemble/realisation_folder.hpp"
 #include "ensemble/realisation_runner.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
 
@@ -67,15 +67,16 @@ void check_checkpoint(const Checkpoint& c, const RealisationFiles& f, const Expe
   const std::string& path = f.checkpoint;
   if (c.provenance.experiment != e.source)
     throw io::h5::Error(path + ": written for a different experiment (first difference at " +
-                    io::json_difference(c.provenance.experiment, e.source) + ")");
+                        io::json_difference(c.provenance.experiment, e.source) + ")");
   if (c.provenance.realisation != k || c.provenance.seed != f.prov.seed)
     throw io::h5::Error(path + ": holds realisation " + std::to_string(c.provenance.realisation) +
-                    ", not " + std::to_string(k));
+                        ", not " + std::to_string(k));
   if (c.provenance.threads != e.model.threads)
     throw io::h5::Error(path + ": written with " + std::to_string(c.provenance.threads) +
-                    " threads per realisation; resuming with " + std::to_string(e.model.threads) +
-                    " would not continue bitwise (pass --threads-per-realisation " +
-                    std::to_string(c.provenance.threads) + ")");
+                        " threads per realisation; resuming with " +
+                        std::to_string(e.model.threads) +
+                        " would not continue bitwise (pass --threads-per-realisation " +
+                        std::to_string(c.provenance.threads) + ")");
 }
 
 // Where the run starts: the realisation's checkpoint where it has a sound one, else scratch.
@@ -109,7 +110,7 @@ Start resume_or_start(const RealisationContext& cx, std::int64_t k, const Realis
     if (c.progress.stage < 0 || c.progress.stage > static_cast<int>(e.lifts.size()) ||
         (c.progress.lifting && c.progress.stage < 1))
       throw io::h5::Error(f.checkpoint + ": /progress: stage " + std::to_string(c.progress.stage) +
-                      " does not exist in the experiment");
+                          " does not exist in the experiment");
     core::Simulation sim(e.model, std::move(c.particles), c.dynamic);
     core::Depositor dep(e.deposition, f.prov.seed);
     dep.restore(c.depositor.inserted, c.depositor.fills, c.depositor.next_id, c.depositor.last_time,

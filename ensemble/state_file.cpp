@@ -26,15 +26,7 @@ static_assert(sizeof(core::Contact) == 96, "core::Contact changed: update ensemb
 
 namespace {
 
-using detail::bad;
-using detail::check_format;
-using detail::close_pausing;
-using detail::read_particles;
-using detail::read_provenance;
-using detail::read_walls;
-using detail::write_particles;
-using detail::write_provenance;
-using detail::write_walls;
+using namespace detail;  // the sections both formats share (ensemble/file_sections.hpp)
 
 const char* kStateFormat = "forceline-state";
 

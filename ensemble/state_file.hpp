@@ -78,5 +78,4 @@ ParticleState read_state_header(const std::string& path);
 // XDMF 3 sidecar describing the particles of an HDF5 state as points with their fields.
 void write_xdmf(const std::string& xdmf_path, const std::string& h5_path, const ParticleState& s);
 
-
 }  // namespace forceline::ensemble

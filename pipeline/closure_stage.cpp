@@ -7,9 +7,9 @@
 #include "closure/output.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
 #include "pipeline/closure_config.hpp"
 #include "pipeline/observations.hpp"
-#include "io/atomic_write.hpp"
 
 namespace forceline::pipeline {
 
@@ -42,8 +42,9 @@ namespace {
 
 void print_comparison(const ClosureResult& r) {
   const auto& sol = r.solution;
-  std::printf("pipeline: [closure] weight %.6g = base %.6g + walls %.6g; balance %.1e\n", sol.weight,
-              sol.base_load, sol.wall_load_left + sol.wall_load_right, sol.balance_error());
+  std::printf("pipeline: [closure] weight %.6g = base %.6g + walls %.6g; balance %.1e\n",
+              sol.weight, sol.base_load, sol.wall_load_left + sol.wall_load_right,
+              sol.balance_error());
   for (const auto& row : r.rows_dem)
     if (row.points > 0)
       std::printf("pipeline: [closure] vs DEM %-14s L2 %.4g (rms DEM %.4g, %zu points)\n",
@@ -81,7 +82,8 @@ ClosureResult closure_stage(const ClosureInputs& in, Stamps& stamps) {
   const double depth = r.config.problem.geometry.depth;
   r.rows_dem = closure::compare(r.solution, depth, dem);
   r.rows_rw = closure::compare(r.solution, depth, rw);
-  io::write_text_atomically((cdir / "compare_dem.csv").string(), closure::comparison_csv(r.rows_dem));
+  io::write_text_atomically((cdir / "compare_dem.csv").string(),
+                            closure::comparison_csv(r.rows_dem));
   io::write_text_atomically((cdir / "compare_rw.csv").string(), closure::comparison_csv(r.rows_rw));
   r.rw_vs_dem = compare_walks(rw, dem);
   print_comparison(r);

@@ -48,9 +48,9 @@ struct ClosureResult {
   WallCondition wall;
   closure::ClosureConfig config;
   closure::Solution solution;
-  std::string fingerprint;  // of the closure's JSON
+  std::string fingerprint;                                // of the closure's JSON
   std::vector<closure::ComparisonRow> rows_dem, rows_rw;  // closure vs DEM, vs random walks
-  std::map<std::string, L2> rw_vs_dem;  // random walks vs DEM, by quantity
+  std::map<std::string, L2> rw_vs_dem;                    // random walks vs DEM, by quantity
 };
 
 // rw_vs_dem: each random-walk profile against the DEM's of that quantity (one not all zero).

@@ -25,16 +25,16 @@ FiguresResult figures_stage(const FiguresInputs& in, Stamps& stamps) {
   const fs::path dir(in.out);
   const fs::path figdir = dir / "figures";
   FiguresResult r;
-  const std::string fp = hex(fnv1a(
-      in.analyse_fingerprint + in.closure_fingerprint +
-      files_fingerprint({in.analysis, in.analysis_total}, dir) + text_of(in.plot_script) +
-      text_of((dir / "free_surface.csv").string())));
+  const std::string fp =
+      hex(fnv1a(in.analyse_fingerprint + in.closure_fingerprint +
+                files_fingerprint({in.analysis, in.analysis_total}, dir) + text_of(in.plot_script) +
+                text_of((dir / "free_surface.csv").string())));
   if (stamps.matches("figures", fp, {(figdir / "force_lines.png").string()})) {
     std::printf("pipeline: [figures] up to date\n");
   } else {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::string cmd = shell_quote(python()) + " " + shell_quote(in.plot_script) + " " +
-                            shell_quote(in.out);
+    const std::string cmd =
+        shell_quote(python()) + " " + shell_quote(in.plot_script) + " " + shell_quote(in.out);
     std::printf("pipeline: [figures] %s\n", cmd.c_str());
     std::fflush(stdout);
     const int rc = std::system(cmd.c_str());

@@ -9,10 +9,10 @@
 
 #include "closure/problem.hpp"
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
 #include "pipeline/drift_expression.hpp"
 #include "pipeline/geometry.hpp"
 #include "pipeline/text.hpp"
-#include "io/atomic_write.hpp"
 
 namespace forceline::pipeline {
 
@@ -71,8 +71,8 @@ std::runtime_error no_fit(const FitInputs& in, const DriftProfile& fitted, const
       std::to_string(with_walks) + (with_walks == 1 ? " bin" : " bins") + " with walks (bin " +
       brief(in.bin) + " d_p over a half-width of " + brief(r.R) + " d_p" +
       (in.drift_range ? ", within --drift-range " + r.range_text : "") +
-      ") and a fit needs 3 (cubic 4): rerun with a finer bin (--bin " + brief(0.5 * in.bin) +
-      ")" + (in.drift_range ? ", a wider --drift-range" : "") + " or more realisations");
+      ") and a fit needs 3 (cubic 4): rerun with a finer bin (--bin " + brief(0.5 * in.bin) + ")" +
+      (in.drift_range ? ", a wider --drift-range" : "") + " or more realisations");
 }
 
 }  // namespace
@@ -93,7 +93,9 @@ DriftProfile fold_drift_profile(const std::vector<double>& c, const std::vector<
   return p;
 }
 
-double fallback_diffusivity() { return closure::Problem{}.diffusivity(closure::Variables{}); }
+double fallback_diffusivity() {
+  return closure::Problem{}.diffusivity(closure::Variables{});
+}
 
 FitResult fit_stage(const FitInputs& in) {
   FitResult r;
@@ -109,7 +111,8 @@ FitResult fit_stage(const FitInputs& in) {
   r.D_closure = r.D;
   if (!(r.D > 0) || !std::isfinite(r.D)) {
     r.D_closure = fallback_diffusivity();
-    std::fprintf(stderr, "pipeline: [fit] measured D = %g unusable; the closure takes the paper's %g\n",
+    std::fprintf(stderr,
+                 "pipeline: [fit] measured D = %g unusable; the closure takes the paper's %g\n",
                  r.D, r.D_closure);
   }
   std::printf("pipeline: [fit] u = %s (rms %.3g over %d points%s); D_x = %.3f\n",

@@ -30,19 +30,19 @@ double fallback_diffusivity();
 struct FitInputs {
   const ensemble::Experiment& experiment;
   const ensemble::reducers::AnalysisFile& analysis;
-  std::string analysis_path;  // for messages
-  std::string form;           // the chosen form (checked by the caller)
+  std::string analysis_path;                         // for messages
+  std::string form;                                  // the chosen form (checked by the caller)
   std::optional<std::array<double, 2>> drift_range;  // fit on lo <= x <= hi only
-  double bin = 2;             // the analysis' bin, for the advice when no fit is possible
+  double bin = 2;  // the analysis' bin, for the advice when no fit is possible
 };
 
 struct FitResult {
-  DriftProfile profile;  // every bin (drift_fits.json)
+  DriftProfile profile;                            // every bin (drift_fits.json)
   std::vector<ensemble::reducers::DriftFit> fits;  // every form that could be fitted
   ensemble::reducers::DriftFit chosen;
-  double R = 0;  // the forms' scale: the lateral extent
-  double D = 0, D_y = 0;  // measured
-  double D_closure = 0;   // D, or fallback_diffusivity() where D is unusable
+  double R = 0;            // the forms' scale: the lateral extent
+  double D = 0, D_y = 0;   // measured
+  double D_closure = 0;    // D, or fallback_diffusivity() where D is unusable
   std::string range_text;  // "lo <= x <= hi" with --drift-range, else ""
   std::string bound_note;  // a warning where the chosen b ran to its search bound
 };

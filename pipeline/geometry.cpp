@@ -9,7 +9,8 @@
 namespace forceline::pipeline {
 
 bool axisymmetric(const ensemble::Experiment& e) {
-  return (e.geometry == ensemble::Geometry::pile && !e.planar) || e.geometry == ensemble::Geometry::cylindrical_silo;
+  return (e.geometry == ensemble::Geometry::pile && !e.planar) ||
+         e.geometry == ensemble::Geometry::cylindrical_silo;
 }
 
 const core::Wall* outer_cylinder(const ensemble::Experiment& e) {
@@ -41,7 +42,8 @@ bool smooth_side_walls(const ensemble::Experiment& e) {
 }
 
 std::string drift_form_for(const ensemble::Experiment& e) {
-  if (e.geometry == ensemble::Geometry::pile) return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
+  if (e.geometry == ensemble::Geometry::pile)
+    return funnel_pile(e) ? "power" : "cubic";  // eq. 2.7a, 2.7b
   if (e.geometry == ensemble::Geometry::cylindrical_silo) return "exponential";
   if (e.geometry == ensemble::Geometry::silo) return smooth_side_walls(e) ? "linear" : "sinh";
   return "linear";

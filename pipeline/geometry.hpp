@@ -17,7 +17,7 @@ const core::Wall* outer_cylinder(const ensemble::Experiment& e);
 double lateral_extent(const ensemble::Experiment& e);
 // A pile is "funnel" when the deposition region is narrow against the pile (R_d < R / 2).
 bool funnel_pile(const ensemble::Experiment& e);
-bool smooth_side_walls(const ensemble::Experiment& e);  // frictionless planes at x, no bumps
+bool smooth_side_walls(const ensemble::Experiment& e);      // frictionless planes at x, no bumps
 std::string drift_form_for(const ensemble::Experiment& e);  // eqs. 2.7-2.9
 
 // The closure's condition at a silo's side walls, eq. 2.6: alpha = -D dsigma_zz/dx / (u

@@ -43,13 +43,7 @@ namespace {
 
 RunInputs run_inputs(const PipelineOptions& o) {
   RunInputs in;
-  in.ensemble.experiment = o.experiment;
-  in.ensemble.out = o.out;
-  in.ensemble.realisations = o.realisations;
-  in.ensemble.threads = o.threads;
-  in.ensemble.stop = o.stop;
-  in.ensemble.max_time = o.max_time;
-  in.ensemble.stop_energy = o.stop_energy;
+  in.ensemble = o.ensemble;
   in.run = o.run;
   in.allow_not_static = o.analysis.allow_not_static;
   return in;
@@ -60,20 +54,20 @@ RunInputs run_inputs(const PipelineOptions& o) {
 int run_pipeline(const PipelineOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   // everything that can be rejected is checked before the run writes anything
-  const ensemble::Experiment e = ensemble::read_experiment(o.experiment);
+  const ensemble::Experiment e = ensemble::read_experiment(o.ensemble.experiment);
   const std::string form = checked_drift_form(o, e);
   const std::string plot_script = o.scripts_dir + "/plot_pipeline.py";
   if (o.figures && !fs::exists(plot_script))
     throw std::runtime_error(plot_script +
                              ": not found (set FORCELINE_SCRIPTS to forceline's scripts/ folder, "
                              "or pass --no-figures)");
-  const fs::path dir(o.out);
+  const fs::path dir(o.ensemble.out);
 
   const RunResult run = run_stage(run_inputs(o));
   if (run.exit_code >= 0) return run.exit_code;
-  Stamps stamps(o.out);
+  Stamps stamps(o.ensemble.out);
   const AnalyseResult an =
-      analyse_stage({e, run.states, o.out, o.analysis, run.states_text}, stamps);
+      analyse_stage({e, run.states, o.ensemble.out, o.analysis, run.states_text}, stamps);
   // surface, fit, closure: cheap, always recomputed (the closure's outputs only rewritten
   // when its config changes)
   const SurfaceResult surf = measure_surface(e, run.states);
@@ -81,20 +75,20 @@ int run_pipeline(const PipelineOptions& o) {
   const ensemble::reducers::AnalysisFile af = ensemble::reducers::read_analysis(an.analysis);
   const FitResult fit = fit_stage({e, af, an.analysis, form, o.drift_range, o.analysis.bin});
   write_drift_fits((dir / "drift_fits.json").string(), fit, form, o.drift_range);
-  const ClosureResult cl =
-      closure_stage({e, surf, fit, af, o.wall_alpha, o.out, o.experiment}, stamps);
+  const ClosureResult cl = closure_stage(
+      {e, surf, fit, af, o.wall_alpha, o.ensemble.out, o.ensemble.experiment}, stamps);
 
   int code = run.not_static > 0 || run.not_finished > 0 ? 3 : 0;
   FiguresResult figs;
   if (o.figures) {
-    figs = figures_stage({o.out, plot_script, an.analysis, an.analysis_total, an.fingerprint,
-                          cl.fingerprint},
+    figs = figures_stage({o.ensemble.out, plot_script, an.analysis, an.analysis_total,
+                          an.fingerprint, cl.fingerprint},
                          stamps);
     if (figs.failed) code = 4;
   }
-  const RunStatistics stats = read_run_statistics(o.out, o.analysis.allow_not_static);
-  summary_stage({o.experiment, o.out, e, run, surf, form, o.drift_range, fit, cl, af, stats,
-                 figs.figures, t_start});
+  const RunStatistics stats = read_run_statistics(o.ensemble.out, o.analysis.allow_not_static);
+  summary_stage({o.ensemble.experiment, o.ensemble.out, e, run, surf, form, o.drift_range, fit, cl,
+                 af, stats, figs.figures, t_start});
   return code;
 }
 

@@ -21,29 +21,26 @@
 #include <optional>
 #include <string>
 
+#include "ensemble/ensemble_runner.hpp"
 #include "ensemble/experiment.hpp"
 #include "ensemble/reducers/analysis.hpp"
 
 namespace forceline::pipeline {
 
 struct PipelineOptions {
-  std::string experiment;  // EXPERIMENT.json
-  std::string out;         // DIR
-  std::int64_t realisations = -1;
-  int threads = 0;
+  // the run stage's: EXPERIMENT.json, DIR, realisations, threads, --max-time, --stop-energy
+  // and the stop flag, as `forceline run` takes them
+  ensemble::EnsembleOptions ensemble;
   ensemble::reducers::AnalysisOptions analysis;
   std::string drift_form;   // empty: from the geometry (see drift_form_for)
   double wall_alpha = NAN;  // the closure's alpha at silo walls; NaN: from the walls and
                             // the fitted drift (wall_condition_for)
   bool figures = true;      // run the plotting script
   bool run = true;          // false (--no-run): analyse the finished realisations, run none
-  std::optional<double> max_time;  // `forceline run --max-time` for the run stage
-  std::optional<std::string> stop_energy;  // `forceline run --stop-energy` for the run stage
   // the drift is fitted on the profile's bins with lo <= x <= hi only (distance from the
   // axis or centre line; --drift-range LO:HI); unset: every bin
   std::optional<std::array<double, 2>> drift_range;
   std::string scripts_dir;  // where plot_pipeline.py is (the caller's default)
-  const std::atomic<bool>* stop = nullptr;
 };
 
 // The drift form the options choose for the experiment; throws std::invalid_argument for a

@@ -29,7 +29,8 @@ void run_or_summarise(const RunInputs& in, RunResult& r) {
     const auto rep = ensemble::summarise_ensemble(eo);
     r.not_finished = rep.interrupted;
     std::printf(
-        "pipeline: [run] not run (--no-run): %d static, %d not static, %d not finished, %d failed\n",
+        "pipeline: [run] not run (--no-run): %d static, %d not static, %d not finished, %d "
+        "failed\n",
         rep.done, rep.not_static, rep.interrupted, rep.failed);
     if (report_failures(rep)) r.exit_code = 1;
     return;

@@ -17,12 +17,12 @@ struct RunInputs {
 };
 
 struct RunResult {
-  int exit_code = -1;  // >= 0: the pipeline stops with it (1 failures, 130 interrupted)
+  int exit_code = -1;           // >= 0: the pipeline stops with it (1 failures, 130 interrupted)
   int not_finished = 0;         // --no-run: realisations without a state yet, left out
   int not_static = 0;           // left out
   int not_static_analysed = 0;  // taken in by --allow-not-static
-  std::vector<std::string> states;                          // DIR/realisation_*/state.h5, sorted
-  std::map<std::string, ensemble::ParticleState> headers;   // of the states, for the summary
+  std::vector<std::string> states;                         // DIR/realisation_*/state.h5, sorted
+  std::map<std::string, ensemble::ParticleState> headers;  // of the states, for the summary
   std::string states_text;  // "2 static states", "... and 1 not static (--allow-not-static)"
 };
 

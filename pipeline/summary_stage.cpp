@@ -7,11 +7,11 @@
 #include <sstream>
 
 #include "ensemble/state_file.hpp"
+#include "io/atomic_write.hpp"
 #include "pipeline/drift_expression.hpp"
 #include "pipeline/fingerprints.hpp"
 #include "pipeline/geometry.hpp"
 #include "pipeline/text.hpp"
-#include "io/atomic_write.hpp"
 
 namespace forceline::pipeline {
 
@@ -96,14 +96,15 @@ std::map<std::string, std::vector<long long>> static_tests(const ensemble::Exper
 json rows_json(const std::vector<closure::ComparisonRow>& rows) {
   json a = json::array();
   for (const auto& r : rows)
-    a.push_back({{"quantity", r.quantity},
-                 {"points", r.points},
-                 {"skipped", r.skipped},
-                 {"l2", r.l2},
-                 {"max_abs", r.max_abs},
-                 {"rms_measured", r.rms_measured},
-                 {"chi2_per_point", std::isfinite(r.chi2_per_point) ? json(r.chi2_per_point) : json()},
-                 {"chi2_points", r.chi2_points}});
+    a.push_back(
+        {{"quantity", r.quantity},
+         {"points", r.points},
+         {"skipped", r.skipped},
+         {"l2", r.l2},
+         {"max_abs", r.max_abs},
+         {"rms_measured", r.rms_measured},
+         {"chi2_per_point", std::isfinite(r.chi2_per_point) ? json(r.chi2_per_point) : json()},
+         {"chi2_points", r.chi2_points}});
   return a;
 }
 
@@ -111,7 +112,8 @@ json summary_json(const SummaryInputs& in) {
   const auto& e = in.experiment;
   const auto& st = in.statistics;
   json rw_vs_dem = json::object();
-  for (const auto& [q, v] : in.closure.rw_vs_dem) rw_vs_dem[q] = {{"l2", v.l2}, {"rms_dem", v.rms_dem}};
+  for (const auto& [q, v] : in.closure.rw_vs_dem)
+    rw_vs_dem[q] = {{"l2", v.l2}, {"rms_dem", v.rms_dem}};
   json pj = {{"experiment", e.name},
              {"geometry", ensemble::to_string(e.geometry)},
              {"dimension", e.planar ? 2 : 3},
@@ -165,7 +167,8 @@ void quantities_table(std::ostringstream& md, const SummaryInputs& in) {
      << brief(e.static_window) << " time units | " << static_tests_text(static_tests(e, in.run))
      << " |\n";
   md << "| grains per realisation (mean) | " << fixed(mean_se(st.particles).first, 0) << " |\n";
-  md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(st.packing_fraction), 4) << " |\n";
+  md << "| packing fraction (probe, mean ± s.e.) | " << pm(mean_se(st.packing_fraction), 4)
+     << " |\n";
   md << "| coordination number | " << pm(mean_se(st.coordination)) << " |\n";
   md << "| coordination without rattlers | " << pm(mean_se(st.coordination_no_rattlers)) << " |\n";
   if (e.geometry == ensemble::Geometry::pile)
@@ -185,7 +188,8 @@ void quantities_table(std::ostringstream& md, const SummaryInputs& in) {
   md << "| diffusivity D_x | " << fixed(fit.D, 3) << " d_p"
      << (fit.D_closure != fit.D ? " (closure used " + brief(fit.D_closure) + ")" : "") << " |\n";
   if (!e.planar) md << "| diffusivity D_y | " << fixed(fit.D_y, 3) << " d_p |\n";
-  md << "| DEM weight balance, worst relative error | " << sci(worst(in.analysis.dem_error)) << " |\n";
+  md << "| DEM weight balance, worst relative error | " << sci(worst(in.analysis.dem_error))
+     << " |\n";
   md << "| max abs(sum m a_z) / weight | " << sci(worst(in.analysis.residual_fraction)) << " |\n";
   md << "| random-walk weight conservation, worst | " << sci(worst(in.analysis.walk_conservation))
      << " |\n";
@@ -198,12 +202,14 @@ void quantities_table(std::ostringstream& md, const SummaryInputs& in) {
 void comparison_table(std::ostringstream& md, const ClosureResult& c) {
   md << "## Closure and random walks against the DEM\n\n";
   md << "L2 = sqrt(mean((model - DEM)^2)) at the DEM's bins; rms DEM sets the scale.\n\n";
-  md << "| quantity | closure vs DEM L2 | random walks vs DEM L2 | closure vs random walks L2 | rms DEM | points |\n";
+  md << "| quantity | closure vs DEM L2 | random walks vs DEM L2 | closure vs random walks L2 | "
+        "rms DEM | points |\n";
   md << "|---|---|---|---|---|---|\n";
   for (const auto& r : c.rows_dem) {
     if (r.points == 0) continue;  // e.g. wall shear of a pile
     std::string rw = "-", crw = "-";
-    if (const auto it = c.rw_vs_dem.find(r.quantity); it != c.rw_vs_dem.end()) rw = sci(it->second.l2);
+    if (const auto it = c.rw_vs_dem.find(r.quantity); it != c.rw_vs_dem.end())
+      rw = sci(it->second.l2);
     for (const auto& q : c.rows_rw)
       if (q.quantity == r.quantity) crw = sci(q.l2);
     md << "| " << r.quantity << " | " << sci(r.l2) << " | " << rw << " | " << crw << " | "
@@ -240,7 +246,7 @@ std::string summary_markdown(const SummaryInputs& in) {
 void summary_stage(const SummaryInputs& in) {
   const fs::path dir(in.out);
   io::write_text_atomically((dir / "pipeline_summary.json").string(),
-                                  summary_json(in).dump(1) + "\n");
+                            summary_json(in).dump(1) + "\n");
   io::write_text_atomically((dir / "summary.md").string(), summary_markdown(in));
   std::printf("pipeline: done in %.1f s: %s/summary.md, figures in %s/\n", seconds_since(in.start),
               in.out.c_str(), (dir / "figures").string().c_str());

@@ -8,8 +8,8 @@
 
 #include "ensemble/measures.hpp"
 #include "ensemble/state_file.hpp"
-#include "pipeline/geometry.hpp"
 #include "io/atomic_write.hpp"
+#include "pipeline/geometry.hpp"
 
 namespace forceline::pipeline {
 
@@ -37,7 +37,8 @@ SurfaceLine closure_surface(const SurfaceResult& s, double R, bool decreasing) {
   return l;
 }
 
-SurfaceResult measure_surface(const ensemble::Experiment& e, const std::vector<std::string>& states) {
+SurfaceResult measure_surface(const ensemble::Experiment& e,
+                              const std::vector<std::string>& states) {
   const bool axisym = axisymmetric(e);
   const double R = lateral_extent(e);
   const double base = e.base ? e.base->top : 0.0;
@@ -64,8 +65,10 @@ SurfaceResult measure_surface(const ensemble::Experiment& e, const std::vector<s
       s.coord.push_back(static_cast<double>(k) + 0.5);
       s.height.push_back(b.first / n);
     }
-  if (s.coord.size() < 2) throw std::runtime_error("free surface: fewer than 2 bins shared by every state");
-  if (e.geometry == ensemble::Geometry::pile || e.geometry == ensemble::Geometry::cylindrical_silo) {
+  if (s.coord.size() < 2)
+    throw std::runtime_error("free surface: fewer than 2 bins shared by every state");
+  if (e.geometry == ensemble::Geometry::pile ||
+      e.geometry == ensemble::Geometry::cylindrical_silo) {
     const SurfaceLine l = closure_surface(s, R, e.geometry == ensemble::Geometry::pile);
     s.volume = volume_under(l.x, l.h, axisym);  // 2-D: per unit thickness d_p
   } else {

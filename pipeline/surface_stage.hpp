@@ -30,7 +30,8 @@ double volume_under(const std::vector<double>& x, const std::vector<double>& h, 
 SurfaceLine closure_surface(const SurfaceResult& s, double R, bool decreasing);
 
 // Reads the states one at a time; throws when fewer than 2 bins are shared by every state.
-SurfaceResult measure_surface(const ensemble::Experiment& e, const std::vector<std::string>& states);
+SurfaceResult measure_surface(const ensemble::Experiment& e,
+                              const std::vector<std::string>& states);
 
 // DIR/free_surface.csv: coordinate,height.
 void write_free_surface(const std::string& path, const SurfaceResult& s);

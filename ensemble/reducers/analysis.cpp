@@ -8,10 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "io/atomic_write.hpp"
-#include "io/hdf5_file.hpp"
 #include "ensemble/measures.hpp"
 #include "ensemble/reducers/drift_fits.hpp"
+#include "io/atomic_write.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace forceline::ensemble::reducers {
 
@@ -372,9 +372,12 @@ void write_header(io::h5::Group& root, const AnalysisResult& r, const AnalysisOp
       "sign_conventions",
       "compression positive; base sigma_xz/sigma_rz > 0 where the base pushes the grains "
       "inwards; wall_shear > 0 where the wall carries weight; heights above the base top");
-  root.set_attribute("walk_force", opt.network.walk_force == ForceChoice::total ? "total" : "normal");
-  root.set_attribute("line_force", opt.network.line_force == ForceChoice::total ? "total" : "normal");
-  root.set_attribute("below", "partner centre lower; a wall when its contact point is below the centre");
+  root.set_attribute("walk_force",
+                     opt.network.walk_force == ForceChoice::total ? "total" : "normal");
+  root.set_attribute("line_force",
+                     opt.network.line_force == ForceChoice::total ? "total" : "normal");
+  root.set_attribute("below",
+                     "partner centre lower; a wall when its contact point is below the centre");
   root.set_attribute("bin", opt.bin);
   root.set_attribute("axisymmetric", r.grid.axisymmetric);
   root.set_attribute("height", r.height);
@@ -513,7 +516,8 @@ std::vector<std::pair<std::string, const Profile*>> named(const ComparisonProfil
 
 // CSV beside the HDF5 file, in the comparison layout, and the walks' variance against
 // depth, from which D is fitted (Appendix E).
-void write_csv(const std::string& path, const AnalysisResult& r, const ComparisonProfiles& profiles) {
+void write_csv(const std::string& path, const AnalysisResult& r,
+               const ComparisonProfiles& profiles) {
   const std::string prefix = path.substr(
       0, path.size() - (path.size() > 3 && path.compare(path.size() - 3, 3, ".h5") == 0 ? 3 : 0));
   for (const auto& [name, p] : named(profiles)) {

@@ -20,7 +20,8 @@ NamedProfile read_profile(const io::h5::Group& root, const std::string& group,
   if (g.has("stderr")) p.standard_error = g.read<double>("stderr");
   if (p.value.size() != p.coordinate.size() ||
       (!p.standard_error.empty() && p.standard_error.size() != p.value.size()))
-    throw io::h5::Error(root.file() + ": " + group + ": coordinate, value and stderr lengths differ");
+    throw io::h5::Error(root.file() + ": " + group +
+                        ": coordinate, value and stderr lengths differ");
   return p;
 }
 
@@ -55,8 +56,8 @@ AnalysisFile read_analysis(const std::string& path) {
   a.walk_conservation = bal.read<double>("walk_conservation");
   for (const char* q : {"base_sigma_zz", "base_sigma_xz", "wall_shear", "mean_sigma_zz"})
     if (root.has(q)) a.dem.push_back(read_profile(root, q, q));
-  for (const auto& [group, quantity] : {std::pair{"base_sigma_zz_rw", "base_sigma_zz"},
-                                        std::pair{"wall_shear_rw", "wall_shear"}}) {
+  for (const auto& [group, quantity] :
+       {std::pair{"base_sigma_zz_rw", "base_sigma_zz"}, std::pair{"wall_shear_rw", "wall_shear"}}) {
     NamedProfile p = read_profile(root, group, quantity);
     if (!p.coordinate.empty()) a.random_walks.push_back(std::move(p));
   }

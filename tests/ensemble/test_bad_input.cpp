@@ -271,9 +271,7 @@ TEST_CASE("bad experiment, closure and analysis files and options through the co
        {"unknown option '--realisation'"}},
       {"experiment",
        "a second experiment file",
-       [](const std::string& d) {
-         return run_good(d, {"other.json"});
-       },
+       [](const std::string& d) { return run_good(d, {"other.json"}); },
        {"more than one EXPERIMENT.json given ('{dir}/good.json' and 'other.json')"}},
 
       // ---- closure files: forceline closure BAD.json --out D

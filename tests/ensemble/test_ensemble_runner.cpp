@@ -645,9 +645,10 @@ TEST_CASE("two threads per realisation: interrupted and resumed bitwise, another
     double most = -1;
     for (std::size_t i = 0; i < p.size(); ++i) {
       if (p.flags[i] & core::kFrozen) continue;
-      const double ke = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
-                        0.2 * p.mass[i] * p.radius[i] * p.radius[i] *
-                            (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+      const double ke =
+          0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
+          0.2 * p.mass[i] * p.radius[i] * p.radius[i] *
+              (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
       if (ke > most) most = ke, best = i;
     }
     CHECK(s.message.find("reached before the static state") != std::string::npos);

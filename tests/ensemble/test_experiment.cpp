@@ -361,8 +361,7 @@ TEST_CASE("a pile pours until the retained count levels off, never before level_
     if (done_at < 0 && rr.progress().pouring_done) done_at = rr.simulation().time();
     return true;
   });
-  MESSAGE("pour ended at t = " << done_at << ", retained " << r.retained << " of "
-                               << r.inserted);
+  MESSAGE("pour ended at t = " << done_at << ", retained " << r.retained << " of " << r.inserted);
   CHECK(r.is_static);
   CHECK(r.inserted < 5000);                 // the cap did not end it
   CHECK(done_at >= start + window - 1e-9);  // not before the first full window after start
@@ -394,8 +393,9 @@ TEST_CASE("a deposition region the heap has grown into ends the run as stalled, 
         std::string::npos);
 }
 
-TEST_CASE("a grain spinning about its contact normal holds the total-energy stop open, not the "
-          "translational one") {
+TEST_CASE(
+    "a grain spinning about its contact normal holds the total-energy stop open, not the "
+    "translational one") {
   // One grain dropped onto a flat frictional floor, then set spinning about the vertical:
   // with w parallel to the contact normal the contact point does not slide (w x n = 0), and
   // the law has no twisting resistance, so the spin never decays: the mode that held 2 of 8
@@ -472,9 +472,8 @@ TEST_CASE("a bumpy base and side walls over a periodic y tile the period, with n
   double zlow = 1e300;
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.x[i] > e.base->x1 + 0.25) zlow = std::min(zlow, p.z[i]);
-  const auto wall_row = gaps([&](std::size_t i) {
-    return p.x[i] > e.base->x1 + 0.25 && std::fabs(p.z[i] - zlow) < 1e-9;
-  });
+  const auto wall_row = gaps(
+      [&](std::size_t i) { return p.x[i] > e.base->x1 + 0.25 && std::fabs(p.z[i] - zlow) < 1e-9; });
   CHECK(wall_row.size() == 13);
   for (const double g : wall_row) CHECK(g == doctest::Approx(L / 13).epsilon(1e-12));
   // every y inside the period [lo, hi): positions are wrapped only at a rebuild

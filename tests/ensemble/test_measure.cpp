@@ -182,8 +182,7 @@ TEST_CASE("the packing-fraction probe keeps its band inside the pile or is not m
   }
   CHECK(flat.probe_z1 - flat.probe_z0 < 1.5);
   CHECK(std::isnan(flat.solid_fraction));
-  CHECK(ensemble::format_packing(e, flat).find("solid fraction not measured") !=
-        std::string::npos);
+  CHECK(ensemble::format_packing(e, flat).find("solid fraction not measured") != std::string::npos);
 }
 
 // The 3-D silo of rectangular section is periodic along y: its probe is the slab
@@ -192,8 +191,8 @@ TEST_CASE("the packing-fraction probe keeps its band inside the pile or is not m
 // for the bumpy silo's first static state, session 12). A simple lattice whose sites are
 // counted here independently: the measured fraction is their volume over the slab's.
 TEST_CASE("a 3-D silo periodic in y is probed in a slab over the whole period") {
-  const ensemble::Experiment e = ensemble::read_experiment(
-      std::string(FORCELINE_SOURCE_DIR) + "/examples/08_3d_silo_bumpy_quick.json");
+  const ensemble::Experiment e = ensemble::read_experiment(std::string(FORCELINE_SOURCE_DIR) +
+                                                           "/examples/08_3d_silo_bumpy_quick.json");
   REQUIRE(e.model.box.periodic[1]);
   const double Ly = e.model.box.length(1), base = e.base->top;
   const int ny = 12;

@@ -106,7 +106,8 @@ TEST_CASE(
   test::check_same_particles(a.simulation().particles(), resumed.simulation().particles());
 }
 
-TEST_CASE("a checkpoint taken at the check point of a fill, before the rebuild, continues bitwise") {
+TEST_CASE(
+    "a checkpoint taken at the check point of a fill, before the rebuild, continues bitwise") {
   // at the check point where the second fill is inserted the neighbour list is still that
   // of the particles before it (the rebuild comes with the next step): the checkpoint holds
   // it as it is, and the resumed run carries its history through that rebuild

@@ -1,7 +1,7 @@
-// libFuzzer target: the HDF5 state and checkpoint readers (ensemble/state_file.cpp) on
-// arbitrary bytes, written to a file (the readers take paths, as forceline does) on a
-// memory file system where there is one. Every input must end in a value or an h5::Error;
-// a state that reads back is also turned into the reducers' contact network. Inputs that
+// libFuzzer target: the HDF5 state and checkpoint readers (ensemble/state_file.cpp and
+// checkpoint_file.cpp) on arbitrary bytes, written to a file (the readers take paths, as forceline
+// does) on a memory file system where there is one. Every input must end in a value or an
+// h5::Error; a state that reads back is also turned into the reducers' contact network. Inputs that
 // crashed once are kept in tests/data/fuzz/state/ and replayed by test_ensemble.
 #include <hdf5.h>
 #include <unistd.h>

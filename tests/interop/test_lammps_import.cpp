@@ -2,7 +2,7 @@
 // dumps (columns in any order, c_ID[k] through the input script, missing columns, dropped
 // pairs, wall contacts, bad input), a forceline state written as LAMMPS dumps and imported
 // back (the reducers agree to round-off), and the shear history rebuilt from the tangential
-// forces (a continued state keeps its friction). tests/ensemble/test_lammps_import_lmp.cpp
+// forces (a continued state keeps its friction). tests/interop/test_lammps_import_lmp.cpp
 // has the checks against packings made by `lmp`.
 #include <doctest/doctest.h>
 
@@ -17,8 +17,8 @@
 
 #include "core/shear_history.hpp"
 #include "ensemble/ensemble_runner.hpp"
-#include "ensemble/realisation_runner.hpp"
 #include "ensemble/ensemble_support.hpp"
+#include "ensemble/realisation_runner.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "interop/lammps_dump.hpp"
 #include "interop/lammps_export.hpp"

@@ -12,7 +12,8 @@
 namespace forceline::test {
 
 inline ensemble::Experiment example(const std::string& name) {
-  return ensemble::read_experiment(std::string(FORCELINE_SOURCE_DIR) + "/examples/" + name + ".json");
+  return ensemble::read_experiment(std::string(FORCELINE_SOURCE_DIR) + "/examples/" + name +
+                                   ".json");
 }
 
 // A Cartesian analysis over -R..R in bins of `bin` with u = u(c) (odd in c), D_x, D_y.

@@ -76,7 +76,8 @@ std::vector<double> mean_over(const std::vector<std::vector<double>>& per_state,
 
 void check_values(const std::vector<double>& got, const std::vector<double>& want) {
   REQUIRE(got.size() == want.size());
-  for (std::size_t q = 0; q < got.size(); ++q) CHECK(got[q] == doctest::Approx(want[q]).epsilon(1e-14));
+  for (std::size_t q = 0; q < got.size(); ++q)
+    CHECK(got[q] == doctest::Approx(want[q]).epsilon(1e-14));
 }
 
 }  // namespace
@@ -134,9 +135,7 @@ TEST_CASE("analysis file: the reader returns what write_analysis wrote") {
 
 TEST_CASE("analysis file: what the comparison reader refuses, naming the file") {
   const std::string dir = scratch("refusals");
-  {
-    std::ofstream(dir + "/not.h5") << "not hdf5";
-  }
+  { std::ofstream(dir + "/not.h5") << "not hdf5"; }
   CHECK_THROWS_WITH_AS(read_comparison_profiles(dir + "/not.h5", closure::comparison_quantities()),
                        (dir + "/not.h5: cannot open as HDF5").c_str(), std::runtime_error);
   CHECK_THROWS_WITH_AS(pipeline::read_observations(dir + "/missing.h5"),
@@ -149,9 +148,7 @@ TEST_CASE("analysis file: what the comparison reader refuses, naming the file") 
                        std::runtime_error);
   CHECK_THROWS_AS(read_analysis(dir + "/not.h5"), std::runtime_error);
   // CSV stays the closure's own reader
-  {
-    std::ofstream(dir + "/dem.csv") << "quantity,coordinate,value,stderr\nwall_shear,1,2,\n";
-  }
+  { std::ofstream(dir + "/dem.csv") << "quantity,coordinate,value,stderr\nwall_shear,1,2,\n"; }
   const auto csv = pipeline::read_observations(dir + "/dem.csv");
   REQUIRE(csv.size() == 1);
   CHECK(csv[0].quantity == "wall_shear");

@@ -27,12 +27,15 @@ closure::Variables at(double x, double R, double z = 0, double Rz = 0) {
 
 }  // namespace
 
-TEST_CASE("pipeline stages: a linear drift in a bumpy silo gives its slope, and the closure built from it") {
+TEST_CASE(
+    "pipeline stages: a linear drift in a bumpy silo gives its slope, and the closure built from "
+    "it") {
   const auto e = test::example("00_tiny_2d_silo");
-  REQUIRE(pipeline::lateral_extent(e) == 5.0);  // the side walls' inner planes
+  REQUIRE(pipeline::lateral_extent(e) == 5.0);   // the side walls' inner planes
   CHECK(pipeline::drift_form_for(e) == "sinh");  // bumpy walls (eq. 2.9)
   // u = 0.03 x, odd about the axis: folded, the profile is 0.03 c on c > 0
-  const auto a = test::synthetic_analysis(5.0, 1.0, [](double c) { return 0.03 * c; }, 0.7, 0.2);
+  const auto a = test::synthetic_analysis(
+      5.0, 1.0, [](double c) { return 0.03 * c; }, 0.7, 0.2);
   const pipeline::FitResult fit = pipeline::fit_stage({e, a, "analysis.h5", "linear", {}, 1.0});
   REQUIRE(fit.profile.c.size() == 5);
   CHECK(fit.profile.c.front() == 0.5);
@@ -53,7 +56,8 @@ TEST_CASE("pipeline stages: a linear drift in a bumpy silo gives its slope, and 
   // frictional walls and a drift pointing at them (u(R) = 0.15 > 0): the paper's alpha = 0
   const auto wall = pipeline::wall_condition_for(e, fit.chosen, NAN);
   CHECK(wall.alpha == 0);
-  const auto built = pipeline::build_closure(e, surf, fit.chosen, fit.D_closure, wall.alpha, "c.json");
+  const auto built =
+      pipeline::build_closure(e, surf, fit.chosen, fit.D_closure, wall.alpha, "c.json");
   const closure::Problem& p = built.config.problem;
   CHECK(p.geometry.kind == "silo");
   CHECK(p.geometry.depth == 20);
@@ -69,7 +73,9 @@ TEST_CASE("pipeline stages: a linear drift in a bumpy silo gives its slope, and 
   CHECK(p.depth_steps == 1000);
 }
 
-TEST_CASE("pipeline stages: a power drift in a funnel pile gives A and b, and the closure on the measured surface") {
+TEST_CASE(
+    "pipeline stages: a power drift in a funnel pile gives A and b, and the closure on the "
+    "measured surface") {
   const auto e = test::example("00_tiny_2d_funnel_pile_flow");
   const double R = pipeline::lateral_extent(e);
   REQUIRE(R == 20.0);  // the deletion radius
@@ -77,7 +83,8 @@ TEST_CASE("pipeline stages: a power drift in a funnel pile gives A and b, and th
   CHECK(pipeline::drift_form_for(e) == "power");  // eq. 2.7a
   const double A = 0.2, b = 1.5;
   const auto a = test::synthetic_analysis(
-      R, 2.0, [&](double c) { return std::copysign(A * std::pow(std::fabs(c) / R, b), c); }, 1.2, 0.0);
+      R, 2.0, [&](double c) { return std::copysign(A * std::pow(std::fabs(c) / R, b), c); }, 1.2,
+      0.0);
   const pipeline::FitResult fit = pipeline::fit_stage({e, a, "analysis.h5", "power", {}, 2.0});
   CHECK(fit.chosen.form == "power");
   // b is found by a bracketed search, A then by least squares: both to the search's tolerance
@@ -110,14 +117,16 @@ TEST_CASE("pipeline stages: an unusable measured D gives the closure its own def
   CHECK(pipeline::fallback_diffusivity() == closure::Problem{}.diffusivity(closure::Variables{}));
   CHECK(pipeline::fallback_diffusivity() == 1.41);  // the paper's value for every case
   for (const double D : std::vector<double>{NAN, -0.3, 0.0, INFINITY}) {
-    const auto a = test::synthetic_analysis(5.0, 1.0, [](double c) { return 0.03 * c; }, D, 0.1);
+    const auto a = test::synthetic_analysis(
+        5.0, 1.0, [](double c) { return 0.03 * c; }, D, 0.1);
     const auto fit = pipeline::fit_stage({e, a, "analysis.h5", "linear", {}, 1.0});
     CHECK(fit.D_closure == pipeline::fallback_diffusivity());
     CHECK((std::isnan(D) ? std::isnan(fit.D) : fit.D == D));  // the measured one still reported
   }
 }
 
-TEST_CASE("pipeline stages: a --drift-range fits its bins only, and too few bins say what to change") {
+TEST_CASE(
+    "pipeline stages: a --drift-range fits its bins only, and too few bins say what to change") {
   const auto e = test::example("00_tiny_2d_silo");
   // linear to 3, something else beyond: the range 0..2.5 (bins 0.5, 1.5, 2.5) sees the line only
   const auto a = test::synthetic_analysis(
@@ -127,7 +136,8 @@ TEST_CASE("pipeline stages: a --drift-range fits its bins only, and too few bins
   CHECK(fit.chosen.params[0] == doctest::Approx(0.05).epsilon(1e-12));
   CHECK(fit.range_text == "0 <= x <= 2.5");
   CHECK(fit.profile.c.size() == 5);  // drift_fits.json keeps every bin
-  CHECK_THROWS_WITH_AS(pipeline::fit_stage({e, a, "A.h5", "sinh", {{0.0, 1.0}}, 1.0}),
-                       doctest::Contains("drift fit 'sinh' failed: the drift profile in A.h5 has 1 bin"),
-                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(
+      pipeline::fit_stage({e, a, "A.h5", "sinh", {{0.0, 1.0}}, 1.0}),
+      doctest::Contains("drift fit 'sinh' failed: the drift profile in A.h5 has 1 bin"),
+      std::runtime_error);
 }

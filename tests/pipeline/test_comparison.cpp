@@ -43,7 +43,9 @@ ensemble::reducers::NamedProfile base_profile(const closure::Solution& s, double
 
 }  // namespace
 
-TEST_CASE("pipeline stages: the closure against itself gives L2 0 and chi2 0, against an offset that offset") {
+TEST_CASE(
+    "pipeline stages: the closure against itself gives L2 0 and chi2 0, against an offset that "
+    "offset") {
   const closure::Solution s = small_silo();
   const double depth = 20;
   const auto same = pipeline::observations({base_profile(s, 0.0)});

@@ -19,10 +19,12 @@ TEST_CASE("pipeline stages: the volume under a cone and a wedge, exact by Simpso
     h.push_back(H * (1 - x.back() / R));
   }
   CHECK(pipeline::volume_under(x, h, true) == doctest::Approx(M_PI * R * R * H / 3).epsilon(1e-14));
-  CHECK(pipeline::volume_under(x, h, false) == doctest::Approx(R * H).epsilon(1e-14));  // both halves
+  CHECK(pipeline::volume_under(x, h, false) ==
+        doctest::Approx(R * H).epsilon(1e-14));  // both halves
 }
 
-TEST_CASE("pipeline stages: the closure's surface runs from the axis to the rim, strictly monotone") {
+TEST_CASE(
+    "pipeline stages: the closure's surface runs from the axis to the rim, strictly monotone") {
   pipeline::SurfaceResult s;
   s.coord = {0.5, 1.5, 2.5, 3.5, 12.5};  // the last beyond the rim: left out
   s.height = {5, 5, 4, 4.5, 1};

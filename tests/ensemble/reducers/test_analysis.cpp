@@ -6,9 +6,9 @@
 #include <cstring>
 
 #include "ensemble/ensemble_runner.hpp"
+#include "ensemble/ensemble_support.hpp"
 #include "ensemble/reducers/analysis.hpp"
 #include "ensemble/reducers/drift_fits.hpp"
-#include "ensemble_support.hpp"
 
 using namespace forceline;
 using namespace forceline::ensemble::reducers;

@@ -1,6 +1,7 @@
 // The closure's JSON schema both ways: from_json(to_json(c)) rebuilds every example and the
 // pipeline's form field for field (and solves to the same bits), and the document the
-// pipeline writes (apps/pipeline.cpp, closure_json) comes back from to_json byte for byte.
+// pipeline writes (pipeline/closure_config.cpp, closure::to_json of its config) comes back from
+// to_json byte for byte.
 #include <doctest/doctest.h>
 
 #include <cstring>
@@ -98,7 +99,8 @@ void check_round_trip(ClosureConfig c) {
   CHECK(s.base_load == t.base_load);
 }
 
-// The document apps/pipeline.cpp's closure_json builds, with its keys and value types.
+// The document the pipeline writes as closure.json (pipeline/closure_config.cpp), with its
+// keys and value types.
 json pipeline_json(const json& geometry, const std::string& drift) {
   return {{"name", "closure"},
           {"description",

@@ -144,7 +144,7 @@ TEST_CASE("outputs: HDF5 and CSV written whole, no temporaries left, comparison 
   CHECK(rows[0].points == 20);
   CHECK(rows[0].chi2_per_point == doctest::Approx(4.0 / 19).epsilon(1e-3));
   CHECK(rows[0].chi2_points == 19);
-  CHECK(rows[1].max_abs < 1e-12);  // 17 digits written
+  CHECK(rows[1].max_abs < 1e-12);             // 17 digits written
   CHECK(std::isnan(rows[1].chi2_per_point));  // no point with an error
   CHECK(rows[1].chi2_points == 0);
   CHECK(rows[2].points == 0);

@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "closure/expression.hpp"
-#include "ensemble_support.hpp"
+#include "ensemble/ensemble_support.hpp"
 #include "io/hdf5_file.hpp"
 
 using namespace forceline;
@@ -41,7 +41,8 @@ json tiny_bumpy_silo() {
 
 bool have_h5py() {
   for (const char* py : {"/usr/bin/python3", "python3"})
-    if (std::system((std::string(py) + " -c 'import h5py, matplotlib' > /dev/null 2>&1").c_str()) == 0)
+    if (std::system((std::string(py) + " -c 'import h5py, matplotlib' > /dev/null 2>&1").c_str()) ==
+        0)
       return true;
   return false;
 }
@@ -53,7 +54,9 @@ bool is_png(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, and a rerun redoes nothing") {
+TEST_CASE(
+    "pipeline: a tiny ensemble from JSON to summary, figures and closure, and a rerun redoes "
+    "nothing") {
   const std::string dir = test::scratch("pipeline");
   const std::string exp = test::write_json(dir + "/exp.json", tiny_bumpy_silo());
   const std::string out = dir + "/out";
@@ -63,8 +66,8 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
       FAIL("python3 with h5py and matplotlib is required (FORCELINE_REQUIRE_H5PY=1)");
     MESSAGE("SKIPPED (figures only): python3-h5py / python3-matplotlib not installed");
   }
-  std::vector<std::string> args = {"pipeline", exp, "--out", out, "--realisations", "2",
-                                   "--threads", "2", "--bin", "1"};
+  std::vector<std::string> args = {"pipeline", exp,         "--out", out,     "--realisations",
+                                   "2",        "--threads", "2",     "--bin", "1"};
   if (!figures) args.push_back("--no-figures");
   const std::string log1 = dir + "/first.log";
   REQUIRE(test::wait_exit(test::spawn(args, log1)) == 0);
@@ -113,8 +116,9 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   CHECK(compared_base);
 
   // files present and readable
-  for (const char* f : {"/summary.md", "/summary.json", "/drift_fits.json", "/free_surface.csv",
-                        "/closure/closure.json", "/closure/compare_dem.csv", "/closure/compare_rw.csv"})
+  for (const char* f :
+       {"/summary.md", "/summary.json", "/drift_fits.json", "/free_surface.csv",
+        "/closure/closure.json", "/closure/compare_dem.csv", "/closure/compare_rw.csv"})
     CHECK_MESSAGE(fs::exists(out + f), (out + f));
   for (const char* f : {"/analysis.h5", "/analysis_total.h5", "/closure/closure.h5"}) {
     INFO((out + f));
@@ -155,9 +159,9 @@ TEST_CASE("pipeline: a tiny ensemble from JSON to summary, figures and closure, 
   const std::string md = test::read_text(out + "/summary.md");
   CHECK(md.find("DEM weight balance") != std::string::npos);
   if (figures) {
-    for (const char* png : {"force_lines.png", "drift.png", "tractions.png", "silo_stress.png",
-                            "diffusivity.png",
-                            "force_lines_normal_total.png", "static_state.png"}) {
+    for (const char* png :
+         {"force_lines.png", "drift.png", "tractions.png", "silo_stress.png", "diffusivity.png",
+          "force_lines_normal_total.png", "static_state.png"}) {
       const std::string p = out + "/figures/" + png;
       CHECK_MESSAGE(is_png(p), (p));
       CHECK(md.find(png) != std::string::npos);
@@ -300,7 +304,8 @@ TEST_CASE("pipeline: a bad experiment is rejected before anything is written") {
   j["deposition"]["diameter"] = {-1, 1};
   const std::string exp = test::write_json(dir + "/bad.json", j);
   const std::string log = dir + "/log";
-  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", dir + "/out", "--no-figures"}, log)) == 1);
+  CHECK(test::wait_exit(
+            test::spawn({"pipeline", exp, "--out", dir + "/out", "--no-figures"}, log)) == 1);
   const std::string text = test::read_text(log);
   INFO(text);
   CHECK(text.find("bad.json") != std::string::npos);
@@ -315,17 +320,17 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   const std::string exp = test::write_json(dir + "/exp.json", tiny_bumpy_silo());
   const std::string out = dir + "/out";
   const std::string none = dir + "/none.log";  // no ensemble in DIR yet: refused, nothing made
-  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"},
-                                    none)) == 1);
+  CHECK(test::wait_exit(
+            test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"}, none)) == 1);
   CHECK(test::read_text(none).find("no ensemble to resume") != std::string::npos);
   CHECK(!fs::exists(out));
-  REQUIRE(test::wait_exit(test::spawn({"run", exp, "--out", out, "--realisations", "2",
-                                       "--shard", "1/2", "--threads", "1"},
-                                      dir + "/shard.log")) == 0);
+  REQUIRE(test::wait_exit(test::spawn(
+              {"run", exp, "--out", out, "--realisations", "2", "--shard", "1/2", "--threads", "1"},
+              dir + "/shard.log")) == 0);
   const std::string log = dir + "/no_run.log";
-  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures",
-                                     "--bin", "1"},
-                                    log)) == 3);  // 3: a realisation left out
+  CHECK(test::wait_exit(
+            test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures", "--bin", "1"},
+                        log)) == 3);  // 3: a realisation left out
   const std::string text = test::read_text(log);
   INFO(text);
   CHECK(text.find("not run (--no-run): 1 static, 0 not static, 1 not finished, 0 failed") !=
@@ -339,15 +344,14 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   CHECK(run["static"] == 1);
   CHECK(run["interrupted"] == json::array({1}));
   CHECK(run["per_realisation"][0]["particles"].get<int>() > 0);  // read from its state
-  CHECK(test::read_text(out + "/summary.md").find("1 not finished, left out") !=
-        std::string::npos);
+  CHECK(test::read_text(out + "/summary.md").find("1 not finished, left out") != std::string::npos);
 
   // a bin too coarse for the silo's half-width of 5 leaves the drift fit fewer than 3
   // points: the error says so and what to change, and the summary already written stays
   const std::string coarse = dir + "/coarse.log";
-  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures",
-                                     "--bin", "4"},
-                                    coarse)) == 1);
+  CHECK(test::wait_exit(test::spawn(
+            {"pipeline", exp, "--out", out, "--no-run", "--no-figures", "--bin", "4"}, coarse)) ==
+        1);
   const std::string coarse_text = test::read_text(coarse);
   INFO(coarse_text);
   CHECK(coarse_text.find("drift fit 'sinh' failed") != std::string::npos);
@@ -382,8 +386,8 @@ TEST_CASE("pipeline --no-run: analyses the finished realisations of an unfinishe
   fs::copy_file(out + "/realisation_00000/state.h5", out + "/realisation_00001/state.h5",
                 fs::copy_options::overwrite_existing);
   const std::string stray = dir + "/stray.log";
-  CHECK(test::wait_exit(test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"},
-                                    stray)) == 1);
+  CHECK(test::wait_exit(
+            test::spawn({"pipeline", exp, "--out", out, "--no-run", "--no-figures"}, stray)) == 1);
   const std::string stray_text = test::read_text(stray);
   INFO(stray_text);
   CHECK(stray_text.find("realisation_00001/state.h5: belongs to another experiment or "

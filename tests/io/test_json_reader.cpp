@@ -1,5 +1,5 @@
-// forceline::io on its own: the JSON reader's ranges, rows and messages (file and key path
-// first), string attributes of both types read back, and the atomic text write.
+// forceline::io's JSON reader on its own: ranges, choices, rows and messages (file and key
+// path first), and the text of a file as on disk (written atomically).
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -9,7 +9,6 @@
 #include <string>
 
 #include "io/atomic_write.hpp"
-#include "io/hdf5_file.hpp"
 #include "io/json_reader.hpp"
 
 using namespace forceline;
@@ -93,25 +92,4 @@ TEST_CASE("JSON files: the text as on disk, a missing file and a syntax error na
   for (const auto& e :
        std::filesystem::directory_iterator(std::filesystem::path(path).parent_path()))
     CHECK(e.path().filename().string().find(".tmp.") == std::string::npos);
-}
-
-TEST_CASE("HDF5: string attributes of both types, on the group and on a dataset") {
-  const std::string path = scratch("attributes.h5");
-  {
-    io::h5::Lock lock;
-    io::h5::File f = io::h5::File::create(path);
-    f.root().write("x", std::vector<double>{1, 2, 3});
-    f.root().set_attribute("utf8", std::string("d_p \u00b2"));
-    f.root().set_attribute("ascii", std::string("m_p g"), io::h5::Text::ascii);
-    f.root().set_attribute("empty", std::string(), io::h5::Text::ascii);
-    f.root().set_attribute_of("x", "units", "d_p", io::h5::Text::ascii);
-    CHECK_THROWS_AS(f.root().set_attribute_of("y", "units", "d_p"), io::h5::Error);
-    f.close();
-  }
-  io::h5::Lock lock;
-  const io::h5::File f = io::h5::File::open(path);
-  CHECK(f.root().string_attribute("utf8") == "d_p \u00b2");
-  CHECK(f.root().string_attribute("ascii") == "m_p g");
-  CHECK(f.root().string_attribute("empty").empty());
-  CHECK(f.root().read<double>("x") == std::vector<double>{1, 2, 3});
 }
