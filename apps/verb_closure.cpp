@@ -74,8 +74,8 @@ int verb_closure(const Args& args) {
 
   const Eigen::Index last = s.levels() - 1;
   std::printf("closure %s: %s, %d x %d cells, %s, solved in %.3f s\n", cfg.name.c_str(),
-              cfg.problem.geometry.kind.c_str(), cfg.problem.lateral_cells, cfg.problem.depth_steps,
-              s.scheme.c_str(), s.solve_seconds);
+              closure::to_string(cfg.problem.geometry.kind), cfg.problem.lateral_cells,
+              cfg.problem.depth_steps, s.scheme.c_str(), s.solve_seconds);
   std::printf("  drift: %s; diffusivity: %s; rho g = %g\n", cfg.problem.drift.description().c_str(),
               cfg.problem.diffusivity.description().c_str(), cfg.problem.rho_g);
   std::printf("  base sigma_zz: axis/left %.6g, right %.6g, max %.6g; mean at the base %.6g\n",

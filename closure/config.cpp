@@ -216,34 +216,35 @@ json geometry_json(const Geometry& g) {
   const char* coords = g.coordinates == Coordinates::cartesian ? "cartesian" : "axisymmetric";
   const double alpha = g.right_boundary.alpha;
   const json surface = {{"x", g.surface_x}, {"h", g.surface_h}};
-  if (g.kind == "silo")
+  if (g.kind == GeometryKind::silo)
     return {{"kind", "silo"},
             {"coordinates", coords},
             {g.coordinates == Coordinates::cartesian ? "half_width" : "radius", g.radius},
             {"height", g.depth},
             {"wall_alpha", alpha},
             {"symmetric", g.left_boundary.kind != BoundaryKind::wall}};
-  if (g.kind == "cone_pile")
+  if (g.kind == GeometryKind::cone_pile)
     return {{"kind", "pile"},
             {"coordinates", coords},
             {"radius", g.radius},
             {"angle_of_repose_deg", g.angle_deg}};
-  if (g.kind == "surface_pile")
+  if (g.kind == GeometryKind::surface_pile)
     return {{"kind", "pile"}, {"coordinates", coords}, {"surface", surface}};
-  if (g.kind == "inward_sloping_silo")
+  if (g.kind == GeometryKind::inward_sloping_silo)
     return {{"kind", "inward_silo"},
             {"radius", g.radius},
             {"height", g.depth},
             {"surface_angle_deg", g.angle_deg},
             {"wall_alpha", alpha}};
-  if (g.kind == "surface_inward_silo")
+  if (g.kind == GeometryKind::surface_inward_silo)
     return {{"kind", "inward_silo"}, {"surface", surface}, {"wall_alpha", alpha}};
-  if (g.kind == "periodic")
+  if (g.kind == GeometryKind::periodic)
     return {{"kind", "periodic"},
             {"x_min", g.left.v.front()},
             {"x_max", g.right.v.front()},
             {"height", g.depth}};
-  throw std::invalid_argument("geometry '" + g.kind + "' is made in code and has no JSON form");
+  throw std::invalid_argument(std::string("geometry '") + to_string(g.kind) +
+                              "' is made in code and has no JSON form");
 }
 
 }  // namespace

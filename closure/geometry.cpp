@@ -7,6 +7,26 @@
 
 namespace forceline::closure {
 
+const char* to_string(GeometryKind k) {
+  switch (k) {
+    case GeometryKind::channel:
+      return "channel";
+    case GeometryKind::silo:
+      return "silo";
+    case GeometryKind::periodic:
+      return "periodic";
+    case GeometryKind::cone_pile:
+      return "cone_pile";
+    case GeometryKind::surface_pile:
+      return "surface_pile";
+    case GeometryKind::inward_sloping_silo:
+      return "inward_sloping_silo";
+    case GeometryKind::surface_inward_silo:
+      return "surface_inward_silo";
+  }
+  return "?";
+}
+
 namespace {
 
 void check_surface(const std::vector<double>& x, const std::vector<double>& h, bool decreasing) {
@@ -30,7 +50,7 @@ void check_surface(const std::vector<double>& x, const std::vector<double>& h, b
 Geometry Geometry::channel(Coordinates c, double x_min, double x_max, double H, Boundary l,
                            Boundary r) {
   Geometry g;
-  g.kind = "channel";
+  g.kind = GeometryKind::channel;
   g.coordinates = c;
   g.depth = H;
   g.radius = std::max(std::fabs(x_min), std::fabs(x_max));
@@ -48,7 +68,7 @@ Geometry Geometry::silo(Coordinates c, double R, double H, double alpha, bool sy
   const Boundary wall{BoundaryKind::wall, alpha};
   Geometry g =
       symmetric ? channel(c, 0.0, R, H, Boundary{}, wall) : channel(c, -R, R, H, wall, wall);
-  g.kind = "silo";
+  g.kind = GeometryKind::silo;
   g.radius = R;
   return g;
 }
@@ -56,7 +76,7 @@ Geometry Geometry::silo(Coordinates c, double R, double H, double alpha, bool sy
 Geometry Geometry::periodic(double x_min, double x_max, double H) {
   const Boundary p{BoundaryKind::periodic, 0.0};
   Geometry g = channel(Coordinates::cartesian, x_min, x_max, H, p, p);
-  g.kind = "periodic";
+  g.kind = GeometryKind::periodic;
   return g;
 }
 
@@ -64,7 +84,7 @@ Geometry Geometry::cone_pile(Coordinates c, double R, double angle_deg) {
   if (!(angle_deg > 0 && angle_deg < 90) || !(R > 0))
     throw std::invalid_argument("pile: need R > 0 and 0 < angle < 90 degrees");
   Geometry g;
-  g.kind = "cone_pile";
+  g.kind = GeometryKind::cone_pile;
   g.coordinates = c;
   g.radius = R;
   g.angle_deg = angle_deg;
@@ -78,7 +98,7 @@ Geometry Geometry::surface_pile(Coordinates c, const std::vector<double>& x,
                                 const std::vector<double>& h) {
   check_surface(x, h, true);
   Geometry g;
-  g.kind = "surface_pile";
+  g.kind = GeometryKind::surface_pile;
   g.coordinates = c;
   g.surface_x = x;
   g.surface_h = h;
@@ -106,7 +126,7 @@ Geometry Geometry::inward_sloping_silo(double R, double H, double angle_deg, dou
   if (!(z_axis < H))
     throw std::invalid_argument("inward sloping silo: the free surface reaches below the base");
   Geometry g;
-  g.kind = "inward_sloping_silo";
+  g.kind = GeometryKind::inward_sloping_silo;
   g.coordinates = Coordinates::axisymmetric;
   g.angle_deg = angle_deg;
   g.radius = R;
@@ -122,7 +142,7 @@ Geometry Geometry::surface_inward_silo(const std::vector<double>& x, const std::
                                        double alpha) {
   check_surface(x, h, false);
   Geometry g;
-  g.kind = "surface_inward_silo";
+  g.kind = GeometryKind::surface_inward_silo;
   g.coordinates = Coordinates::axisymmetric;
   g.surface_x = x;
   g.surface_h = h;

@@ -26,8 +26,20 @@ struct Boundary {
   double alpha = 0.0;  // eq. 2.6, walls only: -1 frictionless, 0 bumpy frictional
 };
 
+// Which factory built a Geometry (below), for outputs and its JSON.
+enum class GeometryKind {
+  channel,
+  silo,
+  periodic,
+  cone_pile,
+  surface_pile,
+  inward_sloping_silo,
+  surface_inward_silo
+};
+const char* to_string(GeometryKind k);  // "channel", "silo", ... as the factories are named
+
 struct Geometry {
-  std::string kind = "channel";  // what built it, for outputs
+  GeometryKind kind = GeometryKind::channel;  // what built it
   Coordinates coordinates = Coordinates::cartesian;
   double depth = 1.0;   // H: depth of the base below the free surface (or apex plane)
   double radius = 1.0;  // the R that fields may read (pile radius, silo radius or half-width)

@@ -100,7 +100,7 @@ void write_hdf5(const std::string& path, const Solution& s, const ClosureConfig&
   text("scheme",
        s.scheme + ", Scharfetter-Gummel fluxes, startup_steps " + std::to_string(p.startup_steps));
   text("coordinates", s.coordinates == Coordinates::axisymmetric ? "axisymmetric" : "cartesian");
-  text("geometry", p.geometry.kind);
+  text("geometry", to_string(p.geometry.kind));
   text("drift", p.drift.description());
   text("diffusivity", p.diffusivity.description());
   root.set_attribute("rho_g", p.rho_g);

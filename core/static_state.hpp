@@ -2,11 +2,16 @@
 // The test that ends a deposition: the packing has come to rest.
 namespace forceline::core {
 
+// The paper's static test (SPEC section 2), the defaults of every experiment's "stop" and of
+// a LAMMPS import: kinetic energy per mobile grain below 1e-10 m_p g d_p for 1 time unit.
+inline constexpr double kStaticThreshold = 1e-10;
+inline constexpr double kStaticWindow = 1.0;
+
 // The static state (SPEC section 2): kinetic energy per mobile particle below a threshold
 // over a whole window after the last insertion.
 class StaticStateDetector {
  public:
-  StaticStateDetector(double threshold = 1e-10, double window = 1.0)
+  StaticStateDetector(double threshold = kStaticThreshold, double window = kStaticWindow)
       : threshold_(threshold), window_(window) {}
   // Call with the time, the kinetic energy per mobile particle, and whether insertion is
   // finished; returns true once the criterion holds.

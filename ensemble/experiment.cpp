@@ -194,8 +194,8 @@ core::DeletionRule read_deletion(io::JsonReader d) {
 
 // "stop": the static test (SPEC section 2) and the time limit.
 void read_stop(io::JsonReader s, Experiment& e) {
-  e.static_threshold = s.positive("threshold", 1e-10);
-  e.static_window = s.positive("window", 1.0);
+  e.static_threshold = s.positive("threshold", core::kStaticThreshold);
+  e.static_window = s.positive("window", core::kStaticWindow);
   e.max_time = s.positive("max_time", 1000.0);
   e.static_translational_only = s.choice("energy", static_energy_names(),
                                          static_energy_name(false)) == static_energy_name(true);

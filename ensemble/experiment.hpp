@@ -12,6 +12,7 @@
 #include "core/deletion.hpp"
 #include "core/depositor.hpp"
 #include "core/simulation.hpp"
+#include "core/static_state.hpp"
 #include "io/json_reader.hpp"
 
 namespace forceline::ensemble {
@@ -61,7 +62,7 @@ struct Experiment {
   double level_window = 0, level_growth = 0.01;
   double level_start = 0;        // no level-off test before this time
   double check_interval = 0.01;  // time between insertion/deletion/static checks
-  double static_threshold = 1e-10, static_window = 1.0;
+  double static_threshold = core::kStaticThreshold, static_window = core::kStaticWindow;
   // the energy the static test reads: translational plus rotational (SPEC, the default), or
   // translational only ("stop": {"energy": "translational"}, LAMMPS' `compute ke`), for
   // which a grain spinning in place about its contact normals (an undamped mode of the

@@ -159,7 +159,7 @@ bool static_verdict(const core::Particles& p, const DumpFrame& af, const std::st
   const std::size_t mobile = core::mobile_count(p);
   const double threshold = opt.static_threshold ? *opt.static_threshold
                            : opt.experiment     ? opt.experiment->static_threshold
-                                                : 1e-10;
+                                                : core::kStaticThreshold;
   bool is_static = false;
   std::ostringstream msg;
   msg << "imported from LAMMPS (" << atoms_path << ", " << contacts_path << ", timestep "

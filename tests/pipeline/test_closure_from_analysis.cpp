@@ -59,7 +59,7 @@ TEST_CASE(
   const auto built =
       pipeline::build_closure(e, surf, fit.chosen, fit.D_closure, wall.alpha, "c.json");
   const closure::Problem& p = built.config.problem;
-  CHECK(p.geometry.kind == "silo");
+  CHECK(p.geometry.kind == closure::GeometryKind::silo);
   CHECK(p.geometry.depth == 20);
   CHECK(p.geometry.radius == 5);
   CHECK(p.geometry.right_boundary.kind == closure::BoundaryKind::wall);
@@ -102,7 +102,7 @@ TEST_CASE(
   surf.rho_g = 0.85;
   const auto built = pipeline::build_closure(e, surf, fit.chosen, fit.D_closure, 0, "c.json");
   const closure::Problem& p = built.config.problem;
-  CHECK(p.geometry.kind == "surface_pile");
+  CHECK(p.geometry.kind == closure::GeometryKind::surface_pile);
   CHECK(p.geometry.coordinates == closure::Coordinates::cartesian);
   // closure_surface: x from the axis (h of the first bin) to R (h of the last)
   CHECK(p.geometry.depth == doctest::Approx(8.0 - 0.35 * 0.5));
