@@ -65,8 +65,8 @@ inline void drift(double* __restrict x, double* __restrict y, double* __restrict
 inline bool drift_check(double* __restrict x, double* __restrict y, double* __restrict z,
                         const double* __restrict vx, const double* __restrict vy,
                         const double* __restrict vz, const double* __restrict rx,
-                        const double* __restrict ry, const double* __restrict rz,
-                        std::size_t b, std::size_t e, double dtv, double thr) {
+                        const double* __restrict ry, const double* __restrict rz, std::size_t b,
+                        std::size_t e, double dtv, double thr) {
   std::int64_t moved = 0;  // as wide as a double, and a select: SSE2 vectorises that too
   for (std::size_t i = b; i < e; ++i) {
     const double xi = x[i] + dtv * vx[i];

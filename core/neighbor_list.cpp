@@ -176,8 +176,8 @@ NeighborRows::Defect NeighborRows::check() const {
     return {"s0", "shear history and pair list of different lengths"};
   // the offsets span j and do not decrease, so the rows cover every pair once
   for (std::size_t i = 0; i < n; ++i)
-    for (auto k = static_cast<std::size_t>(offsets[i]); k < static_cast<std::size_t>(offsets[i + 1]);
-         ++k) {
+    for (auto k = static_cast<std::size_t>(offsets[i]);
+         k < static_cast<std::size_t>(offsets[i + 1]); ++k) {
       if (j[k] < 0 || static_cast<std::size_t>(j[k]) >= n)
         return {"j", "pair " + str(k) + " refers to row " + str(j[k]) + " of " + str(n)};
       if (static_cast<std::size_t>(j[k]) <= i)
@@ -197,8 +197,7 @@ void NeighborRows::mark_images(const NeighborInput& in) {
     }
 }
 
-void NeighborList::restore(NeighborRows rows, int threads, const NeighborInput& in,
-                           bool stale) {
+void NeighborList::restore(NeighborRows rows, int threads, const NeighborInput& in, bool stale) {
   cur_ = std::move(rows);
   cur_.mark_live();  // a checkpoint holds the history, not the flags or the images
   if (stale)

@@ -20,7 +20,7 @@ struct RealisationStatus {
   std::int64_t steps = 0;
   std::int64_t grains = 0;  // mobile grains in the simulation (a state: retained)
   std::int64_t inserted = 0;
-  double ke_per_grain = -1;    // checkpoints: the energy the static test reads; -1 unknown
+  double ke_per_grain = -1;  // checkpoints: the energy the static test reads; -1 unknown
   // checkpoints: the grain holding the most of that energy (id, -1 unknown), its share of
   // the mobile grains' energy of that kind and the rotational share of its own kinetic
   // energy (core::most_energetic)

@@ -11,8 +11,8 @@
 namespace {
 
 struct RunCounts {
-  bool ran = false;          // a test run (not a query such as --list-test-cases) ended
-  unsigned selected = 0;     // test cases that passed the filters
+  bool ran = false;       // a test run (not a query such as --list-test-cases) ended
+  unsigned selected = 0;  // test cases that passed the filters
 };
 RunCounts g_counts;
 

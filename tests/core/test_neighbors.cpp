@@ -239,9 +239,9 @@ TEST_CASE("the wall pass over candidates gives the full pass's bits (floor, tube
       for (double s : h) history = history || s != 0.0;
     CHECK(history);
     for (std::size_t v : all.visits) CHECK(v == n);
-    CHECK(near.visits[0] < n);  // the floor, always at rest
-    CHECK(near.visits[0 + 9] < n);  // the tube, at rest again in the last phase
-    CHECK(near.visits[2 + 3] < n);  // the lid, stopped in the second phase
+    CHECK(near.visits[0] < n);       // the floor, always at rest
+    CHECK(near.visits[0 + 9] < n);   // the tube, at rest again in the last phase
+    CHECK(near.visits[2 + 3] < n);   // the lid, stopped in the second phase
     CHECK(near.visits[1 + 6] == n);  // the tube while it rises: every particle
   }
 }
@@ -258,8 +258,8 @@ TEST_CASE("wall_within decides as wall_separation does, at the tube's rims and b
   CHECK(core::beyond_ends(w, 4.0) == 0.0);
   CHECK(core::beyond_ends(w, 9.5) == 0.5);
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> rho(3.5, 6.5), phi(0.0, 6.283185307179586),
-      z(-1.0, 11.0), rad(0.4, 0.6);
+  std::uniform_real_distribution<double> rho(3.5, 6.5), phi(0.0, 6.283185307179586), z(-1.0, 11.0),
+      rad(0.4, 0.6);
   int agree_in = 0;
   for (int k = 0; k < 20000; ++k) {
     const double r = rho(rng), a = phi(rng), R = rad(rng);
