@@ -10,6 +10,7 @@
 #include "closure/comparison.hpp"
 #include "closure/config.hpp"
 #include "closure/output.hpp"
+#include "closure/problem.hpp"
 #include "closure/solver.hpp"
 #include "ensemble/state_file.hpp"
 #include "io/atomic_write.hpp"
@@ -21,6 +22,7 @@ namespace forceline::apps {
 namespace {
 
 void usage() {
+  const closure::Problem d{};  // the defaults' one home (closure/problem.hpp)
   std::printf(
       "usage: forceline closure CLOSURE.json [--out DIR] [--compare FILE]\n\n"
       "Integrates d sigma_zz/dz = -div(u sigma_zz) + div(D grad sigma_zz) + rho g with\n"
@@ -29,7 +31,24 @@ void usage() {
       "  --compare FILE  measured tractions, CSV (quantity,coordinate,value,stderr) or HDF5\n"
       "                  (groups base_sigma_zz, base_sigma_xz, wall_shear, wall_shear_left,\n"
       "                  mean_sigma_zz with datasets coordinate, value, stderr); writes\n"
-      "                  DIR/NAME_compare.csv with L2 and max differences. See docs/CLOSURE.md.\n");
+      "                  DIR/NAME_compare.csv with L2 and max differences.\n\n"
+      "CLOSURE.json's keys (each with its type, default and units in docs/CLOSURE.md):\n"
+      "  name, description   output file stem (default: the file's), free text\n"
+      "  geometry            kind (pile, silo, inward_silo, periodic), coordinates\n"
+      "                      (axisymmetric, cartesian), radius or half_width, height,\n"
+      "                      angle_of_repose_deg or surface {x, h}, surface_angle_deg,\n"
+      "                      wall_alpha (eq. 2.6), symmetric, x_min and x_max (periodic)\n"
+      "  drift               u: a number, {\"expression\": ...}, {\"preset\": ...} (funnel_pile,\n"
+      "                      rained_pile, bumpy_silo, smooth_silo, peripheral_silo) or\n"
+      "                      {\"table\": ...}\n"
+      "  diffusivity         D (default %g), a number, expression or table\n"
+      "  rho_g, top_load     the body force, and sigma_zz at the top\n"
+      "  grid                lateral_cells (%d), depth_steps (%d), store_every (%d)\n"
+      "  scheme              depth (crank_nicolson, backward_euler; default %s),\n"
+      "                      startup_steps (%d)\n"
+      "  output              hdf5, csv (true), csv_field (false)\n",
+      d.diffusivity.source().value, d.lateral_cells, d.depth_steps, d.store_every,
+      closure::to_string(d.scheme), d.startup_steps);
 }
 
 }  // namespace
