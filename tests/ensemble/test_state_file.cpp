@@ -186,31 +186,8 @@ TEST_CASE("a state round-trips through HDF5 with its contact network, walls and 
 
 namespace {
 
-// Debian's python3 has h5py; a pyenv python3 earlier on PATH may not: try both. Empty when
-// neither imports it (FORCELINE_REQUIRE_H5PY=1, set by CI, makes that a failure).
-std::string python_with_h5py() {
-  for (const char* py : {"python3", "/usr/bin/python3"})
-    if (std::system((std::string(py) + " -c 'import h5py' > /dev/null 2>&1").c_str()) == 0)
-      return py;
-  const char* req = std::getenv("FORCELINE_REQUIRE_H5PY");
-  if (req && std::string(req) == "1")
-    FAIL("h5py is required (FORCELINE_REQUIRE_H5PY=1) but cannot be imported");
-  MESSAGE(
-      "SKIPPED: h5py not installed (python3-h5py); set FORCELINE_REQUIRE_H5PY=1 to make this a "
-      "failure");
-  return "";
-}
-
-// Runs a Python script with h5py on `args`; false (and a message) when it fails.
-bool run_h5py(const std::string& python, const std::string& script, const std::string& args) {
-  const std::string path = fs::path(args.substr(0, args.find(' '))).parent_path() / "with_h5py.py";
-  std::ofstream(path) << script;
-  const std::string log = path + ".log";
-  const int rc = std::system((python + " " + path + " " + args + " > " + log + " 2>&1").c_str());
-  INFO(test::read_text(log));
-  CHECK(rc == 0);
-  return rc == 0;
-}
+using test::python_with_h5py;
+using test::run_h5py;
 
 // Replaces dataset `name` of `group` by `values` (a damaged or foreign layout).
 template <class T>
