@@ -249,4 +249,19 @@ inline bool run_h5py(const std::string& python, const std::string& script,
   return rc == 0;
 }
 
+// The static state of realisation 0 of experiment `e`, with its contacts.
+inline ensemble::ParticleState tiny_state(const ensemble::Experiment& e) {
+  ensemble::RealisationRunner r(e, 0);
+  const auto res = r.run();
+  REQUIRE(res.is_static);
+  r.simulation().evaluate_contacts();
+  auto s = ensemble::capture_state(r.simulation(), e.planar);
+  s.provenance.experiment = e.source;
+  s.provenance.seed = r.seed();
+  s.is_static = true;
+  s.message = res.message;
+  s.record.retained = res.retained;
+  return s;
+}
+
 }  // namespace forceline::test

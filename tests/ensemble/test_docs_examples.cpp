@@ -47,13 +47,7 @@ TEST_CASE("docs/FORMATS.md's h5py reader balances a bumpy base's load against th
       {"type": "plane", "name": "right", "axis": "x", "position": 4.5}])");
   j["bumpy_base"] = {{"top", 1.0}, {"x", {-4.5, 4.5}}};
   const ensemble::Experiment e = ensemble::read_experiment(j, "tiny_bumpy.json");
-  ensemble::RealisationRunner r(e, 0);
-  const auto res = r.run();
-  REQUIRE(res.is_static);
-  r.simulation().evaluate_contacts();
-  auto s = ensemble::capture_state(r.simulation(), e.planar);
-  s.provenance.experiment = e.source;
-  s.is_static = true;
+  const ensemble::ParticleState s = test::tiny_state(e);
   const std::string dir = test::scratch("docs_formats");
   std::filesystem::create_directories(dir + "/realisation_00000");
   ensemble::write_state(dir + "/realisation_00000/state.h5", s);

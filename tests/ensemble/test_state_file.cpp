@@ -44,20 +44,7 @@ struct Tiny {
   ensemble::Experiment e = ensemble::read_experiment(test::tiny_box(), "tiny_box.json");
 };
 
-// A final state of realisation 0 of the tiny box, with its contacts.
-ensemble::ParticleState tiny_state(const ensemble::Experiment& e) {
-  ensemble::RealisationRunner r(e, 0);
-  const auto res = r.run();
-  REQUIRE(res.is_static);
-  r.simulation().evaluate_contacts();
-  auto s = ensemble::capture_state(r.simulation(), e.planar);
-  s.provenance.experiment = e.source;
-  s.provenance.seed = r.seed();
-  s.is_static = true;
-  s.message = res.message;
-  s.record.retained = res.retained;
-  return s;
-}
+using test::tiny_state;
 
 }  // namespace
 
