@@ -14,7 +14,7 @@ namespace forceline::core {
 // `wrap_y`: [y0, y1] is a whole period of a periodic y. The rows along y are then spaced to
 // tile it (an even number of them, for the alternate rows' shift to match across the wrap)
 // instead of stopping where the close-packed spacing runs out, which left a seam wider than
-// a row, through which small grains fell (6 of 9310 in the 3-D bumpy silo, session 12).
+// a row, through which small grains fell (6 of 9310 in a 3-D bumpy silo).
 void add_bumpy_base(Particles& p, double top, double x0, double x1, double y0, double y1,
                     double disk_radius, bool planar, std::int64_t& next_id, double d = 1.0,
                     std::int32_t type = 2, bool wrap_y = false);

@@ -21,7 +21,9 @@ class StaticStateDetector {
       return false;
     }
     if (below_since_ < 0) below_since_ = time;
-    return time - below_since_ >= window_;
+    // less 1e-12: the clock accumulates dt, so a window of whole check intervals closes at
+    // the check point that ends it rather than one later
+    return time - below_since_ >= window_ - 1e-12;
   }
   double below_since() const { return below_since_; }
   void set_below_since(double t) { below_since_ = t; }

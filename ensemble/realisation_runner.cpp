@@ -189,10 +189,8 @@ bool RealisationRunner::static_test(double t, std::int64_t mobile, bool insertio
   // as not static (the region scan only runs while the energy is below the threshold).
   const bool at_rest = !g.lifting && last_ke_ < e_.static_threshold && mobile > 0;
   const bool stalled = !insertion_done && at_rest && dep_.region_occupied(sim_);
-  // core's test, its window start kept in the progress (checkpointed); the window less
-  // 1e-12 as the clock accumulates dt, so that a window of whole check intervals closes at
-  // the check point that ends it
-  core::StaticStateDetector detector(e_.static_threshold, e_.static_window - 1e-12);
+  // core's test, its window start kept in the progress (checkpointed)
+  core::StaticStateDetector detector(e_.static_threshold, e_.static_window);
   detector.set_below_since(g.below_since);
   const bool window_full =
       detector.update(t, last_ke_, !g.lifting && mobile > 0 && (insertion_done || stalled));

@@ -188,7 +188,7 @@ TEST_CASE("the packing-fraction probe keeps its band inside the pile or is not m
 // The 3-D silo of rectangular section is periodic along y: its probe is the slab
 // |x - axis_x| < 0.3 R over the whole period, not a cylinder about (axis_x, axis_y), which
 // for y in [0, L) lies half outside the period and read about half the true fraction (0.32
-// for the bumpy silo's first static state, session 12). A simple lattice whose sites are
+// for a bumpy silo's static state). A simple lattice whose sites are
 // counted here independently: the measured fraction is their volume over the slab's.
 TEST_CASE("a 3-D silo periodic in y is probed in a slab over the whole period") {
   const ensemble::Experiment e = ensemble::read_experiment(std::string(FORCELINE_SOURCE_DIR) +
